@@ -1,0 +1,3 @@
+add_library(dfgap_common INTERFACE)
+target_include_directories(dfgap_common INTERFACE ${CMAKE_SOURCE_DIR})
+target_link_libraries(dfgap_common INTERFACE nlohmann_json::nlohmann_json Eigen3::Eigen)
