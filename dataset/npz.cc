@@ -160,7 +160,7 @@ Status write_npz(const std::filesystem::path& path,
       return Error{path.string() + ": " + zip_message(z.get())};
     }
     const auto uidx = static_cast<zip_uint64_t>(idx);
-    zip_set_file_compression(z.get(), uidx, compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? 3 : 0);
+    zip_set_file_compression(z.get(), uidx, compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? 1 : 0);
     zip_file_set_mtime(z.get(), uidx, 315532800 /* 1980-01-01, zip's epoch */, 0);
   }
   zip_t* raw = z.release();

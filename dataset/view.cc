@@ -261,7 +261,7 @@ Status write_view(const fs::path& dir, const View& v) {
     cv::cvtColor(v.rgb, bgr, cv::COLOR_RGB2BGR);
     const fs::path final_path = file_of(dir, "rgb", name, ".png");
     std::vector<uchar> png;
-    if (!cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 3}))
+    if (!cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 1}))
       return Error{final_path.string() + ": PNG encoding failed"};
     const fs::path tmp = final_path.string() + ".tmp";
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

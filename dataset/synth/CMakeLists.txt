@@ -1,0 +1,8 @@
+add_library(dfgap_synth rng.h mesh.cc raster.cc shading.cc articulation.cc parts.cc categories.cc generator.cc)
+target_link_libraries(dfgap_synth PUBLIC dfgap_dataset Threads::Threads)
+
+add_executable(dfgap-synth synth_main.cc)
+target_link_libraries(dfgap-synth PRIVATE dfgap_synth CLI11::CLI11)
+
+dfgap_test(synth_test raster_test.cc articulation_test.cc generator_test.cc)
+target_link_libraries(synth_test PRIVATE dfgap_synth)
