@@ -1,0 +1,11 @@
+dfgap_test(fixture_test fixture_test.cc)
+target_link_libraries(fixture_test PRIVATE dfgap_synth)
+
+# The Python dataset reader (dataset/python/dfgap_dataset), tested with Debian's interpreter
+# (numpy + OpenCV, no torch). The fixture part reads the committed split made by the C++
+# generator and skips while it does not exist.
+add_test(NAME python_dataset_reader
+         COMMAND /usr/bin/python3 -m unittest -v test_views
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/dataset/python)
+set_tests_properties(python_dataset_reader PROPERTIES
+  ENVIRONMENT "DFGAP_FIXTURE_DIR=${CMAKE_SOURCE_DIR}/tests/fixtures/tiny/train;PYTHONDONTWRITEBYTECODE=1")

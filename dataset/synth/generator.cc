@@ -206,7 +206,7 @@ std::vector<ViewRequest> plan_split(const SplitSpec& spec, uint64_t seed) {
     const uint64_t object_seed = hash_combine(split_seed, static_cast<uint64_t>(i));
     for (int v = 0; v < spec.views_per_object; ++v) {
       ViewRequest r;
-      r.category = std::string(cats[static_cast<size_t>(i) % cats.size()]);
+      r.category = std::string(cats[(static_cast<size_t>(i) + split_seed % cats.size()) % cats.size()]);
       r.model_id = spec.model_id_base + i;
       r.render_idx = v;
       r.object_seed = object_seed;

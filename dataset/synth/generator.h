@@ -44,7 +44,7 @@ struct SplitSpec {
   int model_id_base = 0;
 };
 
-// The split's views in order; object i is of category (i mod number of categories).
+// The split's views in order; categories take turns, from a start that depends on the split.
 std::vector<ViewRequest> plan_split(const SplitSpec& spec, uint64_t seed);
 
 struct Progress {

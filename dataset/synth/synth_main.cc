@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
       }
       json::json cats = json::json::object();
       for (const auto& v : views) cats[v.category] = cats.value(v.category, 0) + 1;
-      manifest["splits"][spec.name] = {{"seen_categories", spec.seen}, {"objects", spec.objects},
+      manifest["splits"][spec.name] = {{"seen_categories", spec.seen}, {"objects", spec.objects}, {"views_per_object", spec.views_per_object},
                                        {"views", views.size()}, {"views_per_category", cats}};
     }
     if (auto s = json::write_file(out / "manifest.json", manifest, 2); !s) {
