@@ -9,3 +9,6 @@ add_test(NAME python_dataset_reader
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/dataset/python)
 set_tests_properties(python_dataset_reader PROPERTIES
   ENVIRONMENT "DFGAP_FIXTURE_DIR=${CMAKE_SOURCE_DIR}/tests/fixtures/tiny/train;PYTHONDONTWRITEBYTECODE=1")
+
+dfgap_test(eval_fixture_test eval_fixture_test.cc)
+target_link_libraries(eval_fixture_test PRIVATE dfgap_eval)

@@ -475,3 +475,25 @@ class FixtureTest(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+@unittest.skipUnless(FIXTURE and os.path.isdir(FIXTURE), "DFGAP_FIXTURE_DIR unset or missing")
+class StatsTest(unittest.TestCase):
+    def test_table_counts_the_fixture(self):
+        import contextlib
+        import io
+
+        from dfgap_dataset import stats
+
+        root = Path(FIXTURE).parent
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            self.assertEqual(stats.main(["stats", str(root)]), 0)
+        rows = {line.split("|")[1].strip(): line for line in out.getvalue().splitlines()[2:]}
+        self.assertEqual(set(rows), {"train", "val", "test-seen", "test-unseen"})
+        views, counts = stats.split_counts(Path(FIXTURE))
+        cells = [c.strip() for c in rows["train"].split("|")[2:-1]]
+        self.assertEqual(int(cells[0]), views)
+        self.assertEqual([int(c) for c in cells[1:]], [counts[i] for i in range(dd.NUM_PART_CLASSES)])
+        self.assertEqual(sum(counts.values()), sum(len(dd.read_parts(Path(FIXTURE), n)) for n in dd.list_views(Path(FIXTURE))))
+        self.assertEqual(stats.main(["stats"]), 2)

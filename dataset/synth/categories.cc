@@ -162,7 +162,6 @@ ArticulatedObject washing_machine(Rng& rng) {
     o.add(0, make_cylinder(dc - kFront * 0.001, dc + kFront * 0.004, r * 0.92, pal.interior, 32));
     const double tk = 0.04;
     const V c = dc + kFront * (0.004 + tk / 2);
-    Joint j;
     const int door = add_hinged_panel(o, 0, PartClass::kHingeDoor, c, V(tk, 2 * r, 2 * r), V(c.x() - tk / 2, r, c.z()),
                                       kUp, kFront, deg(rng.uniform(70, 110)), pal.panel);
     o.links[door].mesh = make_cylinder(c - kFront * (tk / 2), c + kFront * (tk / 2), r, pal.panel, 36);

@@ -13,6 +13,14 @@ std::string link_name(const ArticulatedObject& obj) { return "link_" + std::to_s
 
 Joint fixed() { return Joint{}; }
 
+Joint revolute(const V& origin, const V& axis, double lower, double upper, double closed_probability = 0.3) {
+  return Joint{JointType::kRevolute, origin, axis, lower, upper, closed_probability};
+}
+
+Joint prismatic(const V& axis, double upper, double closed_probability = 0.3) {
+  return Joint{JointType::kPrismatic, V::Zero(), axis, 0.0, upper, closed_probability};
+}
+
 // Any unit vector perpendicular to n, chosen deterministically.
 V perpendicular(const V& n) {
   const V helper = std::abs(n.z()) < 0.9 ? V::UnitZ() : V::UnitX();
@@ -54,13 +62,8 @@ void add_shell(ArticulatedObject& obj, int link, const V& c, const V& size, cons
 int add_hinged_panel(ArticulatedObject& obj, int parent, PartClass cls, const V& c, const V& size,
                      const V& hinge_point, const V& hinge_axis, const V& n, double max_angle, int m) {
   const Eigen::Matrix3d frame = hinge_frame(hinge_axis, n, hinge_point, c);
-  Joint j;
-  j.type = JointType::kRevolute;
-  j.origin = hinge_point;
-  j.axis = frame.col(0);  // +angle turns +y (the free edge) towards +z (the front)
-  j.lower = 0;
-  j.upper = max_angle;
-  const int link = obj.add_link(link_name(obj), parent, j);
+  // The axis is the frame's +x, so +angle turns +y (the free edge) towards +z (the front).
+  const int link = obj.add_link(link_name(obj), parent, revolute(hinge_point, frame.col(0), 0, max_angle));
   obj.add(link, make_box(c, size, m));
   obj.links[link].gapart = cls;
   obj.links[link].canonical = frame;
@@ -69,12 +72,7 @@ int add_hinged_panel(ArticulatedObject& obj, int parent, PartClass cls, const V&
 
 int add_drawer(ArticulatedObject& obj, int parent, const V& fc, const V& fs, double depth, const V& out,
                double travel, int front_m, int tray_m) {
-  Joint j;
-  j.type = JointType::kPrismatic;
-  j.axis = out;
-  j.lower = 0;
-  j.upper = travel;
-  const int link = obj.add_link(link_name(obj), parent, j);
+  const int link = obj.add_link(link_name(obj), parent, prismatic(out, travel));
   const V o = out.normalized();
   const double t = fs.cwiseProduct(o).cwiseAbs().sum();  // front thickness along `out`
   obj.add(link, make_box(fc, fs, front_m));
@@ -132,13 +130,7 @@ int add_round_handle(ArticulatedObject& obj, int parent, const V& p, const V& ou
 int add_button(ArticulatedObject& obj, int parent, const V& p, const V& out, double size, int m, bool round) {
   const V o = out.normalized();
   const double h = size * 0.35;
-  Joint j;
-  j.type = JointType::kPrismatic;
-  j.axis = -o;
-  j.lower = 0;
-  j.upper = h * 0.6;
-  j.closed_probability = 0.6;
-  const int link = obj.add_link(link_name(obj), parent, j);
+  const int link = obj.add_link(link_name(obj), parent, prismatic(-o, h * 0.6, 0.6));
   if (round) {
     obj.add(link, make_cylinder(p - o * h * 0.5, p + o * h, size / 2, m, 16));
   } else {
@@ -153,14 +145,7 @@ int add_button(ArticulatedObject& obj, int parent, const V& p, const V& out, dou
 
 int add_knob(ArticulatedObject& obj, int parent, const V& p, const V& out, double r, int m) {
   const V o = out.normalized();
-  Joint j;
-  j.type = JointType::kRevolute;
-  j.origin = p;
-  j.axis = o;
-  j.lower = 0;
-  j.upper = 2 * std::numbers::pi;
-  j.closed_probability = 0.05;
-  const int link = obj.add_link(link_name(obj), parent, j);
+  const int link = obj.add_link(link_name(obj), parent, revolute(p, o, 0, 2 * std::numbers::pi, 0.05));
   const double h = r * 0.9;
   obj.add(link, make_cylinder(p, p + o * h, r, m, 24));
   // A grip bar across the face shows which way the knob is turned.
@@ -175,12 +160,7 @@ int add_knob(ArticulatedObject& obj, int parent, const V& p, const V& out, doubl
 
 int add_slider_lid(ArticulatedObject& obj, int parent, const V& c, const V& size, const V& slide, double travel,
                    int m, bool round) {
-  Joint j;
-  j.type = JointType::kPrismatic;
-  j.axis = slide;
-  j.lower = 0;
-  j.upper = travel;
-  const int link = obj.add_link(link_name(obj), parent, j);
+  const int link = obj.add_link(link_name(obj), parent, prismatic(slide, travel));
   if (round) {
     const double r = std::max(size.x(), size.y()) / 2;
     obj.add(link, make_cylinder(c - V::UnitZ() * (size.z() / 2), c + V::UnitZ() * (size.z() / 2), r, m, 32));
@@ -196,14 +176,7 @@ int add_hinge_handle(ArticulatedObject& obj, int parent, const V& a, const V& b,
                      double thick, double min_angle, double max_angle, int m, bool arc) {
   const V axis = (b - a).normalized();
   const V up = (lift - axis * axis.dot(lift)).normalized();
-  Joint j;
-  j.type = JointType::kRevolute;
-  j.origin = a;
-  j.axis = axis;
-  j.lower = min_angle;
-  j.upper = max_angle;
-  j.closed_probability = 0.2;
-  const int link = obj.add_link(link_name(obj), parent, j);
+  const int link = obj.add_link(link_name(obj), parent, revolute(a, axis, min_angle, max_angle, 0.2));
   const V mid = (a + b) / 2;
   const double half = (b - a).norm() / 2;
   if (arc) {
