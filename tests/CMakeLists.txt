@@ -8,7 +8,10 @@ add_test(NAME python_dataset_reader
          COMMAND /usr/bin/python3 -m unittest -v test_views
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/dataset/python)
 set_tests_properties(python_dataset_reader PROPERTIES
-  ENVIRONMENT "DFGAP_FIXTURE_DIR=${CMAKE_SOURCE_DIR}/tests/fixtures/tiny/train;PYTHONDONTWRITEBYTECODE=1")
+  ENVIRONMENT "DFGAP_FIXTURE_DIR=${CMAKE_SOURCE_DIR}/tests/fixtures/tiny/train;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;PYTHONDONTWRITEBYTECODE=1")
 
 dfgap_test(eval_fixture_test eval_fixture_test.cc)
 target_link_libraries(eval_fixture_test PRIVATE dfgap_eval)
+
+dfgap_test(corrupt_view_test corrupt_view_test.cc)
+target_link_libraries(corrupt_view_test PRIVATE dfgap_dataset)

@@ -497,3 +497,57 @@ class StatsTest(unittest.TestCase):
         self.assertEqual([int(c) for c in cells[1:]], [counts[i] for i in range(dd.NUM_PART_CLASSES)])
         self.assertEqual(sum(counts.values()), sum(len(dd.read_parts(Path(FIXTURE), n)) for n in dd.list_views(Path(FIXTURE))))
         self.assertEqual(stats.main(["stats"]), 2)
+
+
+EVAL_BIN = os.environ.get("DFGAP_EVAL", "")
+
+
+class RleTest(unittest.TestCase):
+    def test_round_trip(self):
+        from dfgap_dataset import evaluation as ev
+
+        rng = np.random.RandomState(0)
+        for shape in [(1, 1), (3, 5), (20, 20)]:
+            m = rng.rand(*shape) > 0.5
+            rle = ev.rle_encode(m)
+            self.assertEqual(sum(rle["counts"]), m.size)
+            np.testing.assert_array_equal(ev.rle_decode(rle), m)
+        self.assertEqual(ev.rle_encode(np.ones((2, 2)))["counts"], [0, 4])
+        self.assertEqual(ev.rle_encode(np.array([[0, 1], [1, 0]]))["counts"], [1, 2, 1])
+        with self.assertRaises(ValueError):
+            ev.rle_decode({"size": [2, 2], "counts": [1, 2]})
+
+
+@unittest.skipUnless(FIXTURE and os.path.isdir(FIXTURE) and EVAL_BIN and os.path.isfile(EVAL_BIN),
+                     "needs the fixture and the built dfgap-eval")
+class EvaluatorFromPythonTest(unittest.TestCase):
+    """Predictions written in Python score as the C++ evaluator says."""
+
+    def test_ground_truth_scores_100_and_a_miss_scores_less(self):
+        from dfgap_dataset import evaluation as ev
+
+        root = Path(FIXTURE).parent
+        splits = [root / "test-seen", root / "test-unseen"]
+        views = []
+        for d in splits:
+            for v in dd.iter_split(d, rgb=False, depth=False):
+                views.append({"name": v.name, "parts": [
+                    ev.prediction_part(p.cls, 1.0, dd.part_mask(v, p), p.pose_camera.R, p.pose_camera.t)
+                    for p in v.parts]})
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "p.jsonl"
+            ev.write_predictions(path, views)
+            r = ev.evaluate(splits, path, EVAL_BIN)
+            for g in ("seen", "unseen", "all"):
+                self.assertAlmostEqual(r["groups"][g]["ap50"], 100.0)
+                self.assertAlmostEqual(r["groups"][g]["rotation_deg"], 0.0, places=6)
+            views[0]["parts"] = []  # the first seen view's parts are all missed
+            ev.write_predictions(path, views)
+            r = ev.evaluate(splits, path, EVAL_BIN)
+            self.assertLess(r["groups"]["seen"]["ap50"], 100.0)
+            self.assertAlmostEqual(r["groups"]["unseen"]["ap50"], 100.0)
+            views[0]["name"] = "Nope_0_0_0"
+            ev.write_predictions(path, views)
+            with self.assertRaises(ev.EvaluationError) as e:
+                ev.evaluate(splits, path, EVAL_BIN)
+            self.assertIn("Nope_0_0_0", str(e.exception))
