@@ -11,13 +11,22 @@ missing=()
 for p in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
 if ((${#missing[@]})); then
-  sudo=""
-  [ "$(id -u)" -eq 0 ] || sudo="sudo"
   echo "setup: installing ${missing[*]}"
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+
+# torch finds BLAS through the alternatives system; pin OpenBLAS (the reference BLAS is ~10x slower).
+arch=$(gcc -print-multiarch 2>/dev/null || echo x86_64-linux-gnu)
+for lib in libblas.so.3 liblapack.so.3; do
+  want=/usr/lib/$arch/openblas-openmp/$lib
+  if [ -e "$want" ] && [ "$(readlink -f /etc/alternatives/$lib-$arch)" != "$(readlink -f "$want")" ]; then
+    ${sudo:-} update-alternatives --set "$lib-$arch" "$want" >/dev/null
+  fi
+done
 
 werror=OFF
 [ -n "${CI:-}" ] && werror=ON

@@ -15,3 +15,9 @@ target_link_libraries(eval_fixture_test PRIVATE dfgap_eval)
 
 dfgap_test(corrupt_view_test corrupt_view_test.cc)
 target_link_libraries(corrupt_view_test PRIVATE dfgap_dataset)
+
+# The reference model (model/train), tested with Debian's torch through pytest.
+add_test(NAME python_reference_model
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider tests
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/model/train)
+set_tests_properties(python_reference_model PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
