@@ -5,7 +5,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-bash deploy/setup.sh >/dev/null
+bash deploy/setup.sh
 
 fixture=tests/fixtures/tiny
 out=${1:-out/main-job}
