@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "common/atomic_file.h"
 #include "common/result.h"
 
 namespace dfgap::json {
@@ -25,19 +26,8 @@ inline Result<json> read_file(const std::filesystem::path& path) {
   return j;
 }
 
-// Writes to path.tmp then renames, so readers never see a partial file.
 inline Status write_file(const std::filesystem::path& path, const json& j, int indent = -1) {
-  const auto tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return Error{tmp + ": cannot create"};
-    out << j.dump(indent) << '\n';
-    if (!out) return Error{tmp + ": write failed"};
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return Error{path.string() + ": rename failed: " + ec.message()};
-  return Status::Ok();
+  return write_file_atomically(path, j.dump(indent) + '\n');
 }
 
 class Reader {

@@ -25,7 +25,8 @@ struct NpyArray {
 Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& path);
 
 // Arrays are stored under "<key>.npy"; deflate when compress is true. The archive's timestamps
-// are fixed so the same arrays give the same bytes.
+// are fixed so the same arrays give the same bytes. libzip writes a temporary file and renames it
+// into place on close (its ZIP_ER_TMPOPEN / ZIP_ER_RENAME errors), so no partial .npz appears.
 Status write_npz(const std::filesystem::path& path,
                  const std::vector<std::pair<std::string, NpyArray>>& arrays, bool compress = true);
 

@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/atomic_file.h"
 #include "common/json_fields.h"
 #include "dataset/npz.h"
 
@@ -16,13 +17,6 @@ namespace {
 
 fs::path file_of(const fs::path& dir, const char* sub, const std::string& name, const char* ext) {
   return dir / sub / (name + ext);
-}
-
-Status rename_into_place(const fs::path& tmp, const fs::path& final_path) {
-  std::error_code ec;
-  fs::rename(tmp, final_path, ec);
-  if (ec) return Error{final_path.string() + ": rename failed: " + ec.message()};
-  return Status::Ok();
 }
 
 json::json part_json(const PartAnnotation& p, const CameraModel& cam) {
@@ -263,28 +257,16 @@ Status write_view(const fs::path& dir, const View& v) {
     std::vector<uchar> png;
     if (!cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 1}))
       return Error{final_path.string() + ": PNG encoding failed"};
-    const fs::path tmp = final_path.string() + ".tmp";
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-    out.close();
-    if (!out) return Error{tmp.string() + ": write failed"};
-    if (auto s = rename_into_place(tmp, final_path); !s) return s;
+    const std::string_view bytes(reinterpret_cast<const char*>(png.data()), png.size());
+    if (auto s = write_file_atomically(final_path, bytes); !s) return s;
   }
-  {
-    const fs::path final_path = file_of(dir, "depth", name, ".npz");
-    const fs::path tmp = final_path.string() + ".tmp";
-    if (auto s = write_npz(tmp, {{"depth_map", npy_from_mat(v.depth)}}); !s) return s;
-    if (auto s = rename_into_place(tmp, final_path); !s) return s;
-  }
-  {
-    const fs::path final_path = file_of(dir, "segmentation", name, ".npz");
-    const fs::path tmp = final_path.string() + ".tmp";
-    if (auto s = write_npz(tmp, {{"semantic_segmentation", npy_from_mat(v.semantic)},
-                                 {"instance_segmentation", npy_from_mat(v.instance)}});
-        !s)
-      return s;
-    if (auto s = rename_into_place(tmp, final_path); !s) return s;
-  }
+  if (auto s = write_npz(file_of(dir, "depth", name, ".npz"), {{"depth_map", npy_from_mat(v.depth)}}); !s)
+    return s;
+  if (auto s = write_npz(file_of(dir, "segmentation", name, ".npz"),
+                         {{"semantic_segmentation", npy_from_mat(v.semantic)},
+                          {"instance_segmentation", npy_from_mat(v.instance)}});
+      !s)
+    return s;
   json::json dict = json::json::object();
   for (const auto& p : v.parts) dict[p.link_name] = part_json(p, v.meta.camera);
   if (auto s = json::write_file(file_of(dir, "bbox", name, ".json"), {{"bbox_pose_dict", dict}}); !s)

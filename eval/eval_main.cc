@@ -2,12 +2,13 @@
 // prints the paper's Table 1 and Table 2; or writes the ground truth out as predictions.
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "common/atomic_file.h"
 
 #include "common/json_fields.h"
 #include "eval/evaluator.h"
@@ -23,20 +24,6 @@ constexpr int kOutputFailed = 1;
 int fail(int code, const std::string& message) {
   std::cerr << "dfgap-eval: " << message << "\n";
   return code;
-}
-
-dfgap::Status write_text(const std::filesystem::path& path, const std::string& text) {
-  const std::string tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return dfgap::Error{tmp + ": cannot create"};
-    out << text;
-    if (!out) return dfgap::Error{tmp + ": write failed"};
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return dfgap::Error{path.string() + ": rename failed: " + ec.message()};
-  return dfgap::Status::Ok();
 }
 
 }  // namespace
@@ -81,7 +68,7 @@ int main(int argc, char** argv) {
     if (auto s = dfgap::json::write_file(json_out, dfgap::result_json(*result), 2); !s)
       return fail(kOutputFailed, s.error().message);
   if (!markdown_out.empty())
-    if (auto s = write_text(markdown_out, report); !s) return fail(kOutputFailed, s.error().message);
+    if (auto s = dfgap::write_file_atomically(markdown_out, report); !s) return fail(kOutputFailed, s.error().message);
   if (!pr_dir.empty())
     if (auto s = dfgap::write_pr_curves(*result, pr_dir); !s) return fail(kOutputFailed, s.error().message);
   return 0;

@@ -1,5 +1,7 @@
 #include "eval/prediction.h"
 
+#include "common/atomic_file.h"
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -210,17 +212,9 @@ Json prediction_to_json(const ViewPrediction& view) {
 }
 
 Status write_predictions(const std::filesystem::path& path, std::span<const ViewPrediction> views) {
-  const std::string tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return Error{tmp + ": cannot create"};
-    for (const auto& v : views) out << prediction_to_json(v).dump() << '\n';
-    if (!out) return Error{tmp + ": write failed"};
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return Error{path.string() + ": rename failed: " + ec.message()};
-  return Status::Ok();
+  std::string text;
+  for (const auto& v : views) text += prediction_to_json(v).dump() + '\n';
+  return write_file_atomically(path, text);
 }
 
 }  // namespace dfgap

@@ -4,11 +4,11 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <mutex>
 #include <numbers>
 #include <thread>
 
+#include "common/atomic_file.h"
 #include "dataset/gapart.h"
 #include "dataset/synth/categories.h"
 #include "dataset/synth/raster.h"
@@ -254,13 +254,9 @@ Status generate_split(const fs::path& dir, const SynthConfig& cfg, const std::ve
   for (int t = 0; t < std::max(1, threads); ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (first_error) return *first_error;
-  std::ofstream index(dir / "index.txt.tmp", std::ios::trunc);
-  for (const auto& v : views) index << view_name(v.category, v.model_id, 0, v.render_idx) << '\n';
-  index.close();
-  if (!index) return Error{(dir / "index.txt").string() + ": write failed"};
-  fs::rename(dir / "index.txt.tmp", dir / "index.txt", ec);
-  if (ec) return Error{(dir / "index.txt").string() + ": " + ec.message()};
-  return Status::Ok();
+  std::string index;
+  for (const auto& v : views) index += view_name(v.category, v.model_id, 0, v.render_idx) + '\n';
+  return write_file_atomically(dir / "index.txt", index);
 }
 
 std::vector<SplitSpec> default_splits(int train_objects, int eval_objects, int views_per_object) {
