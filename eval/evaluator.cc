@@ -13,23 +13,21 @@ std::string origin_of(const ViewPrediction& p) {
   return p.origin.empty() ? "prediction for view '" + p.name + "'" : p.origin;
 }
 
-ErrorSummary summarise(std::vector<double> v) {
-  ErrorSummary s;
-  if (v.empty()) return s;
-  double sum = 0;
-  for (double x : v) sum += x;
-  s.mean = sum / static_cast<double>(v.size());
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  s.median = n % 2 == 1 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
-  return s;
-}
-
 std::optional<double> mean_of(const std::vector<double>& v) {
   if (v.empty()) return std::nullopt;
   double sum = 0;
   for (double x : v) sum += x;
   return sum / static_cast<double>(v.size());
+}
+
+ErrorSummary summarise(std::vector<double> v) {
+  ErrorSummary s;
+  if (v.empty()) return s;
+  s.mean = *mean_of(v);
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  s.median = n % 2 == 1 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+  return s;
 }
 
 // A part with no visible pixel cannot be segmented from the image, so it is not ground truth here.
