@@ -27,11 +27,13 @@ def mixture_weight_loss(pi_logits: torch.Tensor, pi_gt: torch.Tensor, temperatur
 
 
 def focal_loss(prob: torch.Tensor, target: torch.Tensor, alpha: float = 0.25, gamma: float = 2.0,
-               eps: float = 1e-6) -> torch.Tensor:
+               eps: float = 1e-6, reduction: str = "mean") -> torch.Tensor:
     """Eq 7: -alpha (1 - S)^gamma log S, S the probability given to each pixel's true label.
-    prob (B, C, H, W) sums to 1 over C; target (B, H, W) integer labels."""
+    prob (B, C, H, W) sums to 1 over C; target (B, H, W) integer labels. reduction "none" gives
+    the (B, H, W) map (for masking ignored pixels)."""
     s = prob.gather(1, target[:, None]).squeeze(1).clamp(min=eps)
-    return (-alpha * (1 - s) ** gamma * torch.log(s)).mean()
+    per_pixel = -alpha * (1 - s) ** gamma * torch.log(s)
+    return per_pixel if reduction == "none" else per_pixel.mean()
 
 
 def sample_map(image_map: torch.Tensor, points: torch.Tensor) -> torch.Tensor:

@@ -23,12 +23,16 @@ def coordinate_grid(h: int, w: int, device=None, dtype=torch.float32) -> torch.T
     return torch.stack([gx, gy], dim=0)
 
 
-def gaussian_density(grid: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor, rho: torch.Tensor) -> torch.Tensor:
-    """Eqs 1-3. grid (2, H, W); mu, sigma (B, K, 2) as (x, y); rho (B, K). Returns (B, K, H, W).
+def gaussian_log_density(grid: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor, rho: torch.Tensor) -> torch.Tensor:
+    """Eqs 1-3 in log form. grid (2, H, W); mu, sigma (B, K, 2) as (x, y); rho (B, K).
+    Returns log p (B, K, H, W):
 
     d_x = (x - mu_x) / sigma_x, d_y likewise (eq 1);
     z = (d_x^2 + d_y^2 - 2 rho d_x d_y) / (2 (1 - rho^2)) (eq 2);
     p = exp(-z) / (2 pi sigma_x sigma_y sqrt(1 - rho^2)) (eq 3).
+
+    The log is what the pixel-label distribution of eq 7 needs: far from every centre all
+    densities underflow to 0 in float32 and their ratios (and gradients) become 0/0.
     """
     x = grid[0][None, None]
     y = grid[1][None, None]
@@ -39,7 +43,12 @@ def gaussian_density(grid: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor, 
     dy = (y - my) / sy
     one_minus = 1.0 - r * r
     z = (dx * dx + dy * dy - 2.0 * r * dx * dy) / (2.0 * one_minus)
-    return torch.exp(-z) / (2.0 * math.pi * sx * sy * torch.sqrt(one_minus))
+    return -z - torch.log(2.0 * math.pi * sx * sy * torch.sqrt(one_minus))
+
+
+def gaussian_density(grid: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor, rho: torch.Tensor) -> torch.Tensor:
+    """Eq 3's p (B, K, H, W): exp of gaussian_log_density."""
+    return torch.exp(gaussian_log_density(grid, mu, sigma, rho))
 
 
 class MixtureProbabilityModel(nn.Module):
@@ -63,20 +72,24 @@ class MixtureProbabilityModel(nn.Module):
         grid = coordinate_grid(h, w, feats.device, feats.dtype)
         e = self.encode(torch.cat([feats, grid[None].expand(b, -1, -1, -1)], dim=1))
         pooled = e.mean(dim=(2, 3))
-        mu = torch.exp(self.mu(pooled)).view(b, self.k, 2)  # positive
+        # positive through exp; the argument is capped at 1 (centres lie in [0, 1]) so that a
+        # diverging branch cannot reach inf, where the density's gradient is 0 * inf
+        mu = torch.exp(torch.clamp(self.mu(pooled), max=1.0)).view(b, self.k, 2)
         sigma2 = torch.sigmoid(self.sigma2(pooled)).view(b, self.k, 2)  # (0, 1)
         sigma = torch.sqrt(sigma2 + 1e-6)
         rho = self.rho_max * torch.tanh(self.rho(pooled))  # (-1, 1), kept off the poles
         pi_logits = self.pi(e)
         pi = torch.softmax(pi_logits, dim=1)
         p_bg = torch.sigmoid(self.bg(e))
-        density = gaussian_density(grid, mu, sigma, rho)
+        log_density = gaussian_log_density(grid, mu, sigma, rho)
+        density = torch.exp(log_density)
         p = pi * density  # eq 4
         prob_map = torch.cat([p, p_bg], dim=1)
         return {
             "features": self.fuse(prob_map),
             "density": density,
             "mixture": p,
+            "log_mixture": torch.log_softmax(pi_logits, dim=1) + log_density,  # log p_{i,k}
             "background": p_bg,
             "mu": mu,
             "sigma": sigma,
