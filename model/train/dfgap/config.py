@@ -15,6 +15,7 @@ SEG_PAPER = {
     "image_size": 800,  # the square network input; views are resized to it
     "widths": [16, 32, 64, 128, 256],  # Rolling-UNet S
     "global_channels": 8,  # F_global
+    "norm_eps": 1e-3,  # the backbone's LayerNorm epsilon (rolling_unet.py says why not 1e-5)
     "mpm": True,  # Table 3: mixture probability model on/off
     "components": 32,  # K: Gaussian components (a view's parts beyond K get no MPM term)
     "mpm_hidden": 32,

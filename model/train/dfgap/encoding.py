@@ -37,7 +37,9 @@ def _legendre(l: int, m: int, x: torch.Tensor) -> torch.Tensor:
     """Associated Legendre P_l^m(x) without the Condon-Shortley phase, m >= 0, by the standard
     recurrences: P_m^m = (2m-1)!! (1-x^2)^(m/2), P_{m+1}^m = x (2m+1) P_m^m, then
     (l-m) P_l^m = x (2l-1) P_{l-1}^m - (l+m-1) P_{l-2}^m."""
-    s = torch.sqrt(torch.clamp(1.0 - x * x, min=0.0))
+    # clamped above 0: at the poles (cos theta rounds to 1 in float32 within ~3e-4 rad of the
+    # optical axis) sqrt's gradient at 0 is infinite, and times the clamp's zero gives NaN
+    s = torch.sqrt(torch.clamp(1.0 - x * x, min=1e-12))
     pmm = torch.ones_like(x)
     for i in range(1, m + 1):
         pmm = pmm * (2 * i - 1) * s

@@ -198,6 +198,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--pose", metavar="CHECKPOINT", help="pose-stage trainer checkpoint")
     ap.add_argument("--out", metavar="FILE", help="the model file to write (atomically)")
     ap.add_argument("--name", help="model name stored in the file (default: FILE's name without extension)")
+    ap.add_argument("--dtype", choices=["f32", "f16"], default="f32",
+                    help="weight storage: f16 halves the file (the shipped float model: the repository "
+                         "keeps weights under 25 MB); readers widen to float32 at load")
     ap.add_argument("--list", metavar="FILE", help="check a model file and print its header, config and tensors")
     args = ap.parse_args(argv)
     try:
@@ -214,6 +217,13 @@ def main(argv: Optional[List[str]] = None) -> int:
         name = args.name if args.name is not None else os.path.splitext(os.path.basename(args.out))[0]
         checkpoints = {s: p for s, p in (("seg", args.seg), ("pose", args.pose)) if p}
         tensors, config, meta = assemble(checkpoints, name)
+        if args.dtype == "f16":
+            for k, v in tensors.items():
+                h = v.astype(np.float16)
+                if not np.isfinite(h).all():
+                    raise InputError(f"model tensor {k} overflows float16 (|x| > 65504); export as f32")
+                tensors[k] = h
+            meta["weights_dtype"] = "f16"
         try:
             write_model(args.out, tensors, config, meta)
         except OSError as e:

@@ -44,10 +44,10 @@ class DoubleConv(nn.Sequential):
 class FeatureIncentive(nn.Module):
     """3x3 conv, GELU, LayerNorm over channels; (B, C, H, W) in and out."""
 
-    def __init__(self, cin: int, cout: int):
+    def __init__(self, cin: int, cout: int, eps: float = 1e-5):
         super().__init__()
         self.proj = nn.Conv2d(cin, cout, 3, padding=1)
-        self.norm = nn.LayerNorm(cout)
+        self.norm = nn.LayerNorm(cout, eps=eps)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = F.gelu(self.proj(x)).permute(0, 2, 3, 1)
@@ -55,11 +55,11 @@ class FeatureIncentive(nn.Module):
 
 
 class Lo2(nn.Module):
-    def __init__(self, c: int):
+    def __init__(self, c: int, eps: float = 1e-5):
         super().__init__()
         self.fc_h1, self.fc_w1 = nn.Linear(c, c), nn.Linear(c, c)  # branch 1: roll H, then W
         self.fc_w2, self.fc_h2 = nn.Linear(c, c), nn.Linear(c, c)  # branch 2: roll W, then H
-        self.norm = nn.LayerNorm(2 * c)
+        self.norm = nn.LayerNorm(2 * c, eps=eps)
         self.fuse_mlp = nn.Linear(2 * c, c)
         self.dw = nn.Conv2d(c, c, 3, padding=1, groups=c)
         self.pw = nn.Conv2d(c, c, 1)
@@ -94,15 +94,22 @@ class RollingUNet(nn.Module):
     """Returns {"global": (B, out_channels, H, W), "stride4": (B, w2, H/4, W/4),
     "stride8": (B, w3, H/8, W/8)}; H and W must be multiples of 16."""
 
-    def __init__(self, widths: Sequence[int] = WIDTHS["S"], in_channels: int = 3, out_channels: int = 8):
+    def __init__(self, widths: Sequence[int] = WIDTHS["S"], in_channels: int = 3, out_channels: int = 8,
+                 norm_eps: float = 1e-5):
+        """norm_eps: the LayerNorms' epsilon. Six of them lie in series between the stride-8
+        encoder and the decoder; at pixels whose features are near-constant across channels each
+        multiplies the gradient by up to 1/sqrt(eps), and with torch's 1e-5 we measured
+        parameter gradients of 1e16 in the first convolutions from scratch at batch 4. The edge
+        config trains with 1e-3."""
         super().__init__()
+        e = norm_eps
         w0, w1, w2, w3, w4 = widths
         self.out_channels = out_channels
         self.conv1, self.conv2, self.conv3 = DoubleConv(in_channels, w0, w0), DoubleConv(w0, w1, w1), DoubleConv(w1, w2, w2)
-        self.fib1, self.lo2_enc, self.norm1 = FeatureIncentive(w2, w3), Lo2(w3), ChannelNorm(w3)
-        self.fib2, self.lo2_mid, self.norm2 = FeatureIncentive(w3, w4), Lo2(w4), ChannelNorm(w4)
-        self.fib3 = FeatureIncentive(w4, w3)
-        self.lo2_dec, self.norm3 = Lo2(w3), ChannelNorm(w3)
+        self.fib1, self.lo2_enc, self.norm1 = FeatureIncentive(w2, w3, e), Lo2(w3, e), ChannelNorm(w3, eps=e)
+        self.fib2, self.lo2_mid, self.norm2 = FeatureIncentive(w3, w4, e), Lo2(w4, e), ChannelNorm(w4, eps=e)
+        self.fib3 = FeatureIncentive(w4, w3, e)
+        self.lo2_dec, self.norm3 = Lo2(w3, e), ChannelNorm(w3, eps=e)
         self.reduce4 = nn.Sequential(nn.Conv2d(w3, w2, 3, padding=1), nn.BatchNorm2d(w2))
         self.dec3, self.dec2, self.dec1 = DoubleConv(w2, w2, w1), DoubleConv(w1, w1, w0), DoubleConv(w0, w0, out_channels)
 

@@ -56,7 +56,7 @@ class SegmentationNet(nn.Module):
             raise ValueError(f"seg.image_size must be a multiple of 32, got {self.image_size}")
         widths = cfg["widths"]
         g = cfg["global_channels"]
-        self.backbone = RollingUNet(widths, out_channels=g)
+        self.backbone = RollingUNet(widths, out_channels=g, norm_eps=cfg["norm_eps"])
         self.use_mpm = bool(cfg["mpm"])
         fused_in = g
         if self.use_mpm:

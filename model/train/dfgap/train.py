@@ -71,6 +71,17 @@ def learning_rate(it: int, cfg: Dict) -> float:
     return base * (0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * p)))
 
 
+def clip_gradients(params, max_norm: float) -> float:
+    """Global 2-norm clipping with the norm summed in float64: float32 squares of gradients above
+    ~1e19 overflow to an infinite norm, which would zero the step instead of scaling it."""
+    total = math.sqrt(sum(float(p.grad.double().pow(2).sum()) for p in params if p.grad is not None))
+    if total > max_norm:
+        for p in params:
+            if p.grad is not None:
+                p.grad.mul_(max_norm / total)
+    return total
+
+
 def save_checkpoint(path: str, state: Dict) -> None:
     tmp = path + ".tmp"
     torch.save(state, tmp)
@@ -121,6 +132,11 @@ def parse_args(argv):
     ap.add_argument("--iterations", type=int, help="overrides train.iterations")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     ap.add_argument("--threads", type=int, help="overrides train.threads")
+    ap.add_argument("--stop-after", type=int, metavar="N",
+                    help="stop at iteration N without changing the schedule (ablations compare runs "
+                         "at the same point of the same schedule)")
+    ap.add_argument("--snapshot-at", type=int, action="append", default=[], metavar="N",
+                    help="also keep a copy checkpoint-N.pt at iteration N; repeatable")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     return ap.parse_args(argv)
 
@@ -172,6 +188,7 @@ def train(args) -> int:
     n, batch = len(data), int(tcfg["batch"])
     per_epoch = max(1, n // batch)
     total = int(tcfg["iterations"])
+    end = min(total, args.stop_after) if args.stop_after else total
     logger = Logger(args.out, resume)
     stop = {"signal": None}
 
@@ -185,13 +202,13 @@ def train(args) -> int:
                 "model": model.state_dict(), "optimizer": opt.state_dict(), "rng": torch.get_rng_state(),
                 "command": command, "train_split": os.path.abspath(args.train)}
 
-    bar = tqdm(total=total, initial=it, unit="it", dynamic_ncols=True) if tqdm and not args.quiet else None
+    bar = tqdm(total=end, initial=it, unit="it", dynamic_ncols=True) if tqdm and not args.quiet else None
     model.train()
     sums: Dict[str, float] = {}
     count, good, t_last = 0, 0, time.time()
     skipped = consecutive_skips = 0
     try:
-        while it < total and stop["signal"] is None:
+        while it < end and stop["signal"] is None:
             epoch, offset = divmod(it, per_epoch)
             loader = DataLoader(data, batch_size=batch, drop_last=True, collate_fn=stage.collate,
                                 num_workers=int(tcfg["workers"]),
@@ -204,19 +221,20 @@ def train(args) -> int:
                 loss = sum(terms.values())
                 opt.zero_grad(set_to_none=True)
                 grad_norm = float("nan")
+                bad: List[str] = []
                 if torch.isfinite(loss):
                     loss.backward()
-                    grad_norm = float(torch.nn.utils.clip_grad_norm_(params, 10.0))
+                    bad = [n for n, p in model.named_parameters()
+                           if p.grad is not None and not torch.isfinite(p.grad).all()]
+                    if not bad:
+                        grad_norm = clip_gradients(params, 10.0)
                 if not math.isfinite(grad_norm):
                     # one bad batch must not poison the weights: skip the step, say so, and give
                     # up only if it keeps happening
                     skipped += 1
                     consecutive_skips += 1
-                    bad = [n for n, p in model.named_parameters()
-                           if p.grad is not None and not torch.isfinite(p.grad).all()]
-                    print(f"iteration {it}: non-finite loss or gradient (norm {grad_norm}; first in "
-                          f"{bad[:3]}), step skipped ({ {k: float(v) for k, v in terms.items()} })",
-                          file=sys.stderr)
+                    print(f"iteration {it}: non-finite loss or gradient (in {bad[:3]}), step skipped "
+                          f"({ {k: float(v) for k, v in terms.items()} })", file=sys.stderr)
                     dump = os.path.join(args.out, "nonfinite-step.pt")
                     if not os.path.exists(dump):  # the first one, to reproduce it offline
                         torch.save({"iteration": it, "batch": b, "model": model.state_dict()}, dump)
@@ -235,7 +253,7 @@ def train(args) -> int:
                 if bar:
                     bar.update(1)
                     bar.set_postfix(loss=f"{float(loss):.3f}", lr=f"{lr:.1e}")
-                if it % tcfg["log_every"] == 0 or it == total:
+                if it % tcfg["log_every"] == 0 or it == end:
                     now = time.time()
                     row = {"iteration": it, "epoch": epoch, "lr": lr, "s_per_it": (now - t_last) / count,
                            "skipped": skipped}
@@ -244,9 +262,11 @@ def train(args) -> int:
                     if not bar:
                         print(json.dumps(row), flush=True)
                     sums, count, good, t_last = {}, 0, 0, now
-                if it % tcfg["checkpoint_every"] == 0 or it == total:
+                if it % tcfg["checkpoint_every"] == 0 or it == end:
                     save_checkpoint(ckpt_path, snapshot(it))
-                if it >= total or stop["signal"] is not None:
+                if it in args.snapshot_at:
+                    save_checkpoint(os.path.join(args.out, f"checkpoint-{it}.pt"), snapshot(it))
+                if it >= end or stop["signal"] is not None:
                     break
     finally:
         if bar:

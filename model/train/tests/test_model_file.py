@@ -416,6 +416,24 @@ def test_export_and_list(tmp_path, capsys):
     assert "total     8 tensors, 136 values, 544 bytes of tensor data (896 bytes with alignment)" in out
 
 
+def test_export_half_precision(tmp_path, capsys):
+    cfg = config_mod.preset("edge")
+    seg = tiny_seg()
+    checkpoint(tmp_path / "seg.pt", "seg", seg, cfg)
+    rc, _, err = run_export(capsys, "--seg", tmp_path / "seg.pt", "--out", tmp_path / "h.dfgm", "--dtype", "f16")
+    assert (rc, err) == (0, "")
+    with read_model(tmp_path / "h.dfgm") as f:
+        assert f.meta["weights_dtype"] == "f16"
+        w = f.tensors["seg.0.weight"]
+        assert w.dtype == np.float16
+        assert np.array_equal(w, seg.state_dict()["0.weight"].numpy().astype(np.float16))
+    with torch.no_grad():
+        seg[0].weight[0, 0, 0, 0] = 1e6  # beyond float16's range
+    checkpoint(tmp_path / "big.pt", "seg", seg, cfg)
+    rc, _, err = run_export(capsys, "--seg", tmp_path / "big.pt", "--out", tmp_path / "b.dfgm", "--dtype", "f16")
+    assert rc == 2 and "seg.0.weight overflows float16" in err
+
+
 def test_export_refuses_bad_input(tmp_path, capsys):
     cfg = config_mod.preset("edge")
     text = tmp_path / "notes.txt"

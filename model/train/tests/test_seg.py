@@ -95,9 +95,11 @@ def test_train_two_iterations_then_resume(tmp_path):
     rows = read_log(run)
     assert [r["iteration"] for r in rows] == ["1", "2"]
     assert all(np.isfinite(float(r["loss"])) for r in rows)
-    assert train.main(args + ["--iterations", "3"]) == 0
+    assert train.main(args + ["--iterations", "5", "--stop-after", "3", "--snapshot-at", "3"]) == 0
     second = torch.load(os.path.join(run, "checkpoint.pt"))
     assert second["iteration"] == 3
+    assert torch.load(os.path.join(run, "checkpoint-3.pt"))["iteration"] == 3
+    assert second["config"]["train"]["iterations"] == 5  # the schedule, not the stopping point
     assert [r["iteration"] for r in read_log(run)] == ["1", "2", "3"]
     changed = [k for k, v in first["model"].items()
                if v.dtype.is_floating_point and not torch.equal(v, second["model"][k])]

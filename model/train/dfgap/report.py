@@ -1,0 +1,191 @@
+"""docs/results.md from a model file, in one command:
+
+    /usr/bin/python3 -m dfgap.report --model model/dfgap-edge.dfgap [--data data/gapart-synth]
+        [--work runs/report] [--out docs/results.md] [--threads 2]
+
+It runs the float pipeline (dfgap.predict) on val, test-seen and test-unseen; scores the two test
+splits with dfgap-eval (the paper's Tables 1 and 2); fits the uncertainty calibration on val and
+applies it to the test splits (dfgap.calibration, reliability plots); adds the ablation tables
+made by dfgap.ablate when they exist; and compares the result with the issue's targets. The data
+must be the benchmark the model was trained for: `dfgap-synth generate --out data/gapart-synth`
+makes it bit for bit (docs/dataset.md).
+"""
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+from typing import Dict, List, Optional
+
+from .model_file import ModelFileError, read_model
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TRAIN_DIR = os.path.dirname(HERE)
+REPO = os.path.abspath(os.path.join(TRAIN_DIR, "..", ".."))
+EVAL = os.path.join(REPO, "build", "eval", "dfgap-eval")
+TARGETS = {"seen": {"ap50": 70.0, "rotation_deg": 10.0}, "unseen": {"ap50": 40.0, "rotation_deg": 20.0}}
+
+
+def sh(cmd: List[str], log: str) -> None:
+    with open(log, "a") as f:
+        f.write("+ " + " ".join(cmd) + "\n")
+        f.flush()
+        r = subprocess.run(cmd, cwd=TRAIN_DIR, stdout=f, stderr=subprocess.STDOUT)
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd[:3])} failed (exit {r.returncode}); see {log}")
+
+
+def sha256(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def rel(path: str) -> str:
+    return os.path.relpath(os.path.abspath(path), REPO)
+
+
+def predictions(args, split: str, log: str) -> str:
+    out = os.path.join(args.work, f"{split}.jsonl")
+    if not os.path.exists(out):
+        sh([sys.executable, "-m", "dfgap.predict", "--model", args.model, "--split",
+            os.path.join(args.data, split), "--out", out, "--threads", str(args.threads)], log)
+    return out
+
+
+def target_rows(result: Dict) -> List[str]:
+    rows = ["| Split | AP50 (%) | target | Rotation (deg) | target | Translation 3D (cm) |",
+            "|---|---:|---:|---:|---:|---:|"]
+    for g, t in TARGETS.items():
+        r = result["groups"].get(g, {})
+        ap50, rot, tr = r.get("ap50"), r.get("rotation_deg"), r.get("translation_3d_cm")
+
+        def f(v, fmt="{:.1f}"):
+            return "-" if v is None else fmt.format(v)
+
+        ok_ap = "" if ap50 is None else (" (met)" if ap50 >= t["ap50"] else " (missed)")
+        ok_rot = "" if rot is None else (" (met)" if rot <= t["rotation_deg"] else " (missed)")
+        rows.append(f"| {g} | {f(ap50)}{ok_ap} | >= {t['ap50']:.0f} | {f(rot)}{ok_rot} | <= {t['rotation_deg']:.0f} | "
+                    f"{f(tr)} |")
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="dfgap.report", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--model", required=True)
+    ap.add_argument("--data", default=os.path.join(REPO, "data", "gapart-synth"))
+    ap.add_argument("--work", default=os.path.join(REPO, "runs", "report"))
+    ap.add_argument("--out", default=os.path.join(REPO, "docs", "results.md"))
+    ap.add_argument("--ablations", default=os.path.join(REPO, "runs", "ablations"))
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    for k in ("model", "data", "work", "out", "ablations"):
+        setattr(args, k, os.path.abspath(getattr(args, k)))
+    os.makedirs(args.work, exist_ok=True)
+    log = os.path.join(args.work, "report.log")
+    assets = os.path.join(os.path.dirname(args.out), "results")
+    os.makedirs(assets, exist_ok=True)
+    try:
+        with read_model(args.model) as m:
+            meta, cfg = m.meta, m.config
+        digest = sha256(args.model)
+        preds = {s: predictions(args, s, log) for s in ("val", "test-seen", "test-unseen")}
+        combined = os.path.join(args.work, "test.jsonl")
+        with open(combined, "w") as f:
+            for s in ("test-seen", "test-unseen"):
+                with open(preds[s]) as g:
+                    shutil.copyfileobj(g, f)
+        result_json = os.path.join(args.work, "test-result.json")
+        tables_md = os.path.join(args.work, "test-tables.md")
+        sh([EVAL, "--gt", os.path.join(args.data, "test-seen"), "--gt", os.path.join(args.data, "test-unseen"),
+            "--predictions", combined, "--json", result_json, "--markdown", tables_md,
+            "--pr-curves", os.path.join(args.work, "pr-curves")], log)
+        with open(result_json) as f:
+            result = json.load(f)
+        with open(tables_md) as f:
+            tables = f.read().strip()
+
+        calib_dir = os.path.join(args.work, "calibration")
+        sh([sys.executable, "-m", "dfgap.calibration", "--gt", os.path.join(args.data, "val"),
+            "--predictions", preds["val"], "--out", os.path.join(calib_dir, "val"), "--fit"], log)
+        fitted = os.path.join(calib_dir, "val", "calibration.json")
+        calib_sections = []
+        for s in ("val", "test-seen", "test-unseen"):
+            d = os.path.join(calib_dir, s)
+            if s != "val":
+                sh([sys.executable, "-m", "dfgap.calibration", "--gt", os.path.join(args.data, s),
+                    "--predictions", preds[s], "--out", d, "--apply", fitted], log)
+            for png in sorted(os.listdir(d)):
+                if png.endswith(".png"):
+                    shutil.copyfile(os.path.join(d, png), os.path.join(assets, f"{s}-{png}"))
+            with open(os.path.join(d, "calibration.md")) as f:
+                calib_sections.append((s, f.read().strip()))
+
+        ablation = []
+        for t, title in ((3, "Table 3: mixture probability model"), (4, "Table 4: pose components"),
+                         (5, "Table 5: keypoint encodings")):
+            p = os.path.join(args.ablations, f"table{t}.md")
+            if os.path.exists(p):
+                with open(p) as f:
+                    ablation.append(f"### {title}\n\n{f.read().strip()}")
+            else:
+                ablation.append(f"### {title}\n\nNot run yet: `/usr/bin/python3 -m dfgap.ablate --table {t} "
+                                f"--control-seg runs/seg-edge/checkpoint-1500.pt --control-pose "
+                                f"runs/pose-edge/checkpoint-1500.pt` (from model/train).")
+
+        it = meta.get("iteration", {})
+        cmds = meta.get("command", {})
+        lines = [
+            "# Results of the shipped model",
+            "",
+            f"Model file `{rel(args.model)}` (sha256 `{digest[:16]}…`), weights {meta.get('weights_dtype', 'f32')}; "
+            f"segmentation at {cfg['seg']['image_size']} px after {it.get('seg', '?')} iterations, pose crops of "
+            f"{cfg['pose']['crop_size']} px after {it.get('pose', '?')} iterations.",
+            "",
+            "Made by (from model/train, on the benchmark `build/dataset/synth/dfgap-synth generate --out "
+            "data/gapart-synth`):",
+            "",
+            "```sh",
+            f"/usr/bin/python3 -m dfgap.report --model {rel(args.model)}",
+            "```",
+            "",
+            "Training commands (recorded in the model file):",
+            "",
+            "```sh",
+            *[f"{cmds[s]}  # {s}" for s in ("seg", "pose") if s in cmds],
+            "```",
+            "",
+            "## Against the targets",
+            "",
+            *target_rows(result),
+            "",
+            "## Tables 1 and 2 on test-seen and test-unseen",
+            "",
+            tables.replace("\n# ", "\n### ").replace("\n## ", "\n### "),
+            "",
+            "## Uncertainty calibration",
+            "",
+            "Fitted on val, applied to the test splits (dfgap.calibration); plots in docs/results/.",
+            "",
+        ]
+        for s, md in calib_sections:
+            lines += [f"### {s}", "", md.replace("\n# ", "\n#### ").replace("\n## ", "\n#### "), ""]
+        lines += ["## Ablations", "", *ablation, ""]
+        tmp = args.out + ".tmp"
+        with open(tmp, "w") as f:
+            f.write("\n".join(lines))
+        os.replace(tmp, args.out)
+        print(f"wrote {args.out}")
+        return 0
+    except (RuntimeError, OSError, ModelFileError, KeyError, ValueError) as e:
+        print(f"dfgap.report: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
