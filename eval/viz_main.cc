@@ -1,5 +1,6 @@
-// dfgap-viz: draws a view's ground truth (masks, part frames, boxes, labels) into a PNG.
-//   dfgap-viz --split DIR --view NAME --out OUT.png
+// dfgap-viz: draws a view's ground truth (masks, part frames, boxes, labels) into a PNG, or with
+// --predictions a method's parts for that view (masks, part frames, "<class> <score>" labels).
+//   dfgap-viz --split DIR --view NAME --out OUT.png [--predictions P.jsonl] [--min-score S]
 // Exit status: 0 on success, 2 on any error (bad arguments, missing view, malformed files).
 #include <cstdio>
 #include <filesystem>
@@ -12,12 +13,49 @@
 
 #include "dataset/view.h"
 #include "eval/overlay.h"
+#include "eval/prediction.h"
+#include "eval/rle.h"
+
+namespace {
+
+// The predicted parts of one view as overlay parts; a part whose mask does not decode to the
+// view's size is an error (the file is then not for this split).
+dfgap::Result<std::vector<dfgap::OverlayPart>> predicted_parts(const std::string& path,
+                                                             const dfgap::View& view,
+                                                             double min_score) {
+  auto preds = dfgap::read_predictions(path);
+  if (!preds) return preds.error();
+  for (const auto& v : *preds) {
+    if (v.name != view.meta.name) continue;
+    std::vector<dfgap::OverlayPart> out;
+    for (size_t i = 0; i < v.parts.size(); ++i) {
+      const auto& p = v.parts[i];
+      if (p.score < min_score) continue;
+      auto mask = dfgap::rle_decode(p.mask, v.origin + ": parts[" + std::to_string(i) + "].mask");
+      if (!mask) return mask.error();
+      if (mask->rows != view.rgb.rows || mask->cols != view.rgb.cols)
+        return dfgap::Error{v.origin + ": parts[" + std::to_string(i) + "].mask: not the view's size"};
+      dfgap::OverlayPart o;
+      o.cls = p.cls;
+      o.score = static_cast<float>(p.score);
+      o.mask = *mask;
+      o.pose = p.pose;
+      out.push_back(std::move(o));
+    }
+    return out;
+  }
+  return dfgap::Error{path + ": no prediction for view '" + view.meta.name + "'"};
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Draw the ground truth of one rendered view (GAPartNet layout) into a PNG"};
   std::string split, name, out;
   dfgap::OverlayStyle style;
   bool no_axes = false, no_boxes = false, no_labels = false;
+  std::string predictions;
+  double min_score = 0.5;
   app.add_option("--split", split, "split directory (index.txt or rgb/*.png, metafile/, ...)")
       ->required();
   app.add_option("--view", name, "view name, e.g. StorageFurniture_7_0_1")->required();
@@ -27,6 +65,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-axes", no_axes, "do not draw the part frames");
   app.add_flag("--no-boxes", no_boxes, "do not draw the 3D boxes");
   app.add_flag("--no-labels", no_labels, "do not draw the labels");
+  app.add_option("--predictions", predictions, "draw this file's parts for the view instead of the ground truth");
+  app.add_option("--min-score", min_score, "with --predictions: parts scoring lower are not drawn")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -44,7 +85,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "dfgap-viz: %s\n", view.error().message.c_str());
     return 2;
   }
-  const std::vector<dfgap::OverlayPart> parts = dfgap::overlay_parts_from_view(*view);
+  std::vector<dfgap::OverlayPart> parts;
+  if (predictions.empty()) {
+    parts = dfgap::overlay_parts_from_view(*view);
+  } else {
+    auto predicted = predicted_parts(predictions, *view, min_score);
+    if (!predicted) {
+      std::fprintf(stderr, "dfgap-viz: %s\n", predicted.error().message.c_str());
+      return 2;
+    }
+    parts = std::move(*predicted);
+  }
   cv::Mat canvas = view->rgb.clone();
   dfgap::draw_overlay(canvas, view->meta.camera, parts, style);
   cv::Mat bgr;

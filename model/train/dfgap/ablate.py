@@ -11,9 +11,9 @@ cosine-spherical, SH-spherical. Pose tables pose the ground-truth parts (predict
 that segmentation quality does not mix into them.
 
 Every variant trains with the edge config's full schedule and stops at --stop-after: variants are
-compared at the same point of the same schedule. The shipped runs were started with
---snapshot-at at that iteration, so their checkpoint-N.pt is the "all on" control (--control-*)
-and is not trained again. Each step is skipped when its output exists, so an interrupted call
+compared at the same point of the same schedule, the "all on" control included (a shipped run
+started with --snapshot-at N on the same schedule can stand in for it: --control-seg /
+--control-pose). Each step is skipped when its output exists, so an interrupted call
 resumes where it stopped (training itself resumes from its checkpoint).
 """
 

@@ -134,9 +134,8 @@ def main(argv=None) -> int:
                 with open(p) as f:
                     ablation.append(f"### {title}\n\n{f.read().strip()}")
             else:
-                ablation.append(f"### {title}\n\nNot run yet: `/usr/bin/python3 -m dfgap.ablate --table {t} "
-                                f"--control-seg runs/seg-edge/checkpoint-1500.pt --control-pose "
-                                f"runs/pose-edge/checkpoint-1500.pt` (from model/train).")
+                ablation.append(f"### {title}\n\nNot run yet: `/usr/bin/python3 -m dfgap.ablate --table {t}` "
+                                f"(from model/train; each variant trains 1500 iterations of the edge schedule).")
 
         it = meta.get("iteration", {})
         cmds = meta.get("command", {})
