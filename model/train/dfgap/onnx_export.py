@@ -1,45 +1,40 @@
 """ONNX exports of the two stages for the peer benchmarks (OpenCV DNN 4.6, ONNX Runtime):
 
     /usr/bin/python3 -m dfgap.onnx_export --model FILE.dfgm --out DIR [--opset 13]
-        [--seg-batch 1] [--pose-batch 1] [--threads 1]
+        [--seg-batch 1] [--pose-batch 1] [--graph NAME ...] [--threads 1]
 
-Each graph goes to its own DIR/<graph>.onnx, with fixed input shapes (the batch sizes above, the
-model's seg.image_size and pose.crop_size); DIR/manifest.json lists them (docs/model-format.md,
-"ONNX exports and golden tensors"):
+Each graph goes to its own DIR/<graph>.onnx with fixed input shapes (the batch sizes above, the
+model's seg.image_size S and pose.crop_size C); DIR/manifest.json describes them
+(docs/model-format.md, "ONNX exports and golden tensors"):
 
   seg_features         image (B, 3, S, S) RGB in [0, 1] -> p2..p5 and the mixture model's mu,
-                       sigma, rho, pi (softmax of its logits), background: SegmentationNet.features
-                       as traced, opset --opset. Its Rolling-UNet rolls channel c by c pixels with
+                       sigma, rho, pi (softmax of its logits), background: SegmentationNet.features,
+                       opset --opset. The Rolling-UNet rolls channel c by c pixels with
                        GatherElements, which OpenCV 4.6 has no layer for: ONNX Runtime only.
-  seg_features_opencv  the same function for OpenCV 4.6: the channel roll written as the
-                       tensor concatenated with itself along the rolled axis and a depthwise
-                       convolution with one-hot kernels (an exact copy: each output is 1 * x plus
-                       zeros), clamp(max=m) as x - relu(x - m); about 40 M extra multiply-adds at
-                       S = 256 (~3 % of the backbone).
-  seg_full             image -> boxes (N, 4) pixels at S, labels (N,) 1..9, scores (N,), masks
-                       (N, 1, 28, 28) probabilities: the whole stage with torchvision's RPN and
-                       RoI heads in eval mode, opset max(--opset, 11) (RoiAlign, NonMaxSuppression).
-                       OpenCV 4.6 has neither op (and no NonZero, TopK, If): ONNX Runtime only.
-  pose_vit             crop (N, 3, C, C) normalised -> cls (N, D), patches (N, D, C/14, C/14),
-                       opset --opset.
+  seg_backbone_opencv  image -> the Rolling-UNet's global, stride4, stride8 maps, for OpenCV 4.6: the
+                       channel roll written as the tensor concatenated with itself along the rolled
+                       axis and a depthwise convolution with one-hot kernels (roll_by_conv, bit
+                       exact). The mixture model cannot follow: OpenCV 4.6 does not broadcast a
+                       computed (B, K, 1, 1) tensor against a (B, K, H, W) one.
+  seg_full             image (1, 3, S, S) -> boxes, labels, scores, masks: the whole stage with
+                       torchvision's RPN and RoI heads in eval mode, opset max(--opset, 11). OpenCV
+                       4.6 has no TopK, NonZero, NonMaxSuppression or RoiAlign: ONNX Runtime only.
+  pose_vit             crop (N, 3, C, C) normalised -> cls (N, D), patches (N, D, C/14, C/14).
   pose_full            crop, geometry (N, 4), cls (N,) int64 -> every PoseNet output, opset
-                       max(--opset, 16): the keypoint depth head samples the patch tokens with
-                       grid_sample, which torch 1.13 exports from opset 16 (GridSample); torch 1.13
-                       has no ONNX symbolic for atan2 (the keypoint encoding's azimuth), so this
-                       module registers one (Atan of y / x with the quadrant corrections). OpenCV
-                       4.6 reads up to opset 13 graphs and has no GridSample: ONNX Runtime only.
+                       max(--opset, 16): the depth head samples the patch tokens with grid_sample
+                       (GridSample, opset 16 in torch 1.13). torch 1.13 has no ONNX symbolic for
+                       atan2 (the keypoint encoding's azimuth); this module registers one. OpenCV
+                       4.6 has no GridSample: ONNX Runtime only.
 
-After torch's export every graph is tidied without changing what it computes: initialisers that
-torch de-duplicated into Identity nodes are copied back (OpenCV 4.6 cannot read an Identity of an
-initialiser), and Expand nodes whose output shape is static get that shape as a constant. Then
-each graph is checked with onnx.checker, and, where OpenCV 4.6 reads it, run through
-cv2.dnn.readNetFromONNX on a fixed random input and compared with torch on the same input (max
-absolute error, and that error over the largest |torch value| of the output).
+After torch's export every graph is tidied without changing what it computes (_tidy), checked
+with onnx.checker, and run through OpenCV DNN (cv2.dnn.readNetFromONNX, in a child process) on a
+fixed seeded input; its outputs are compared with torch's on that input (max absolute error, and
+that over the largest |torch value|). Graphs OpenCV rejects are listed with its first error.
 
-Needs python3-onnx (Debian 12: 1.12) for the tidying and the checker. ONNX Runtime is not
-packaged in Debian 12, so the ONNX-Runtime-only graphs are checked structurally here and run by
-the C++ engine's bench tool. Exit status: 0 done; 2 bad input (a missing or damaged model file,
-one line); 1 an export failed.
+Needs python3-onnx (Debian 12: 1.12). ONNX Runtime is not packaged in Debian 12, so the graphs
+only it can run are checked structurally here and run by the C++ engine's bench tool. Exit
+status: 0 done; 2 bad input (a missing or damaged model file; one line); 1 a graph did not export
+(the others are written, and the manifest says why).
 """
 
 import argparse
@@ -74,10 +69,9 @@ class ExportError(RuntimeError):
 
 def _onnx():
     try:
-        import onnx  # noqa: F401
+        import onnx
     except ImportError as e:
         raise ExportError("the ONNX exports need the onnx Python package (Debian: apt-get install python3-onnx)") from e
-    import onnx
     return onnx
 
 
@@ -692,6 +686,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
+    if args.opset < 13 or args.seg_batch < 1 or args.pose_batch < 1:
+        print(f"dfgap.onnx_export: error: --opset must be >= 13 (it is {args.opset}) and the batch sizes >= 1",
+              file=sys.stderr)
+        return 2
     try:
         cfg, seg, pose = load(args.model)
     except ModelFileError as e:

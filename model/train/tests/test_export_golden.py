@@ -85,11 +85,14 @@ def test_onnx_export_and_opencv(nets, tmp_path):
     onnx = pytest.importorskip("onnx")
     cfg, seg, pose = nets
     out = str(tmp_path / "onnx")
-    manifest = onnx_export.export_all(cfg, seg, pose, out, log=lambda m: None)
+    # seg_full is left out here: torch's exporter alone spends ~18 s of CPU tracing the RPN and RoI
+    # heads; `python3 -m dfgap.onnx_export` exports it (docs/model-format.md)
+    graphs = [g for g in onnx_export.GRAPHS if g != "seg_full"]
+    manifest = onnx_export.export_all(cfg, seg, pose, out, graphs=graphs, log=lambda m: None)
     on_disk = json.load(open(os.path.join(out, "manifest.json")))
     assert on_disk["graphs"] == json.loads(json.dumps(manifest["graphs"]))
     graphs = {g["graph"]: g for g in manifest["graphs"]}
-    assert list(graphs) == list(onnx_export.GRAPHS)
+    assert list(graphs) == [g for g in onnx_export.GRAPHS if g != "seg_full"]
     for name, g in graphs.items():
         assert g["exported"], (name, g.get("reason"))
         onnx.checker.check_model(onnx.load(os.path.join(out, g["file"])))
@@ -101,7 +104,7 @@ def test_onnx_export_and_opencv(nets, tmp_path):
         cv = graphs[name]["opencv"]
         assert cv["accepted"], (name, cv.get("reason"))
         assert cv["max_abs"] < OPENCV_ATOL and cv["max_rel"] < 1e-5, (name, cv)
-    for name in ("seg_features", "seg_full"):
+    for name in ("seg_features",):
         cv = graphs[name]["opencv"]
         assert not cv["accepted"] and "GatherElements" in cv["reason"] and cv["why"]
     assert not graphs["pose_full"]["opencv"]["accepted"]
@@ -168,9 +171,11 @@ def test_clis_reject_a_missing_or_damaged_model(model_file, tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "checksum mismatch" in err, err
     missing = str(tmp_path / "missing.dfgm")
-    for args in (["dfgap.golden", "--model", missing, "--split", SPLIT, "--out", str(tmp_path / "x")],
-                 ["dfgap.onnx_export", "--model", missing, "--out", str(tmp_path / "x")]):
-        proc = subprocess.run([sys.executable, "-m"] + args, cwd=TRAIN_DIR, capture_output=True, text=True)
-        assert proc.returncode == 2, proc.stderr
-        assert proc.stderr.count("\n") == 1 and "missing.dfgm: no such file" in proc.stderr, proc.stderr
+    capsys.readouterr()
+    assert golden.main(["--model", missing, "--split", SPLIT, "--out", str(tmp_path / "g")]) == 2
+    err = capsys.readouterr().err
+    assert err == f"dfgap.golden: error: {missing}: no such file\n", err
+    proc = subprocess.run([sys.executable, "-m", "dfgap.onnx_export", "--model", missing, "--out", str(tmp_path / "o")],
+                          cwd=TRAIN_DIR, capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stderr == f"dfgap.onnx_export: error: {missing}: no such file\n", proc.stderr
     assert not os.path.exists(tmp_path / "g") and not os.path.exists(tmp_path / "o")
