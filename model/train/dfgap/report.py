@@ -50,12 +50,31 @@ def rel(path: str) -> str:
     return os.path.relpath(os.path.abspath(path), REPO)
 
 
-def predictions(args, split: str, log: str) -> str:
-    out = os.path.join(args.work, f"{split}.jsonl")
+def predictions(args, split: str, log: str, gt_masks: bool = False) -> str:
+    """The full pipeline's predictions, or with gt_masks the pose stage alone on the ground-truth
+    parts (its errors do not depend on what segmentation found)."""
+    out = os.path.join(args.work, f"{split}{'-gt-masks' if gt_masks else ''}.jsonl")
     if not os.path.exists(out):
         sh([sys.executable, "-m", "dfgap.predict", "--model", args.model, "--split",
-            os.path.join(args.data, split), "--out", out, "--threads", str(args.threads)], log)
+            os.path.join(args.data, split), "--out", out, "--threads", str(args.threads)]
+           + (["--gt-masks"] if gt_masks else []), log)
     return out
+
+
+def score(args, preds: Dict[str, str], name: str, log: str):
+    combined = os.path.join(args.work, f"{name}.jsonl")
+    with open(combined, "w") as f:
+        for s in ("test-seen", "test-unseen"):
+            with open(preds[s]) as g:
+                shutil.copyfileobj(g, f)
+    result_json = os.path.join(args.work, f"{name}-result.json")
+    tables_md = os.path.join(args.work, f"{name}-tables.md")
+    sh([EVAL, "--gt", os.path.join(args.data, "test-seen"), "--gt", os.path.join(args.data, "test-unseen"),
+        "--predictions", combined, "--json", result_json, "--markdown", tables_md], log)
+    with open(result_json) as f:
+        result = json.load(f)
+    with open(tables_md) as f:
+        return result, f.read().strip()
 
 
 def target_rows(result: Dict) -> List[str]:
@@ -95,31 +114,21 @@ def main(argv=None) -> int:
             meta, cfg = m.meta, m.config
         digest = sha256(args.model)
         preds = {s: predictions(args, s, log) for s in ("val", "test-seen", "test-unseen")}
-        combined = os.path.join(args.work, "test.jsonl")
-        with open(combined, "w") as f:
-            for s in ("test-seen", "test-unseen"):
-                with open(preds[s]) as g:
-                    shutil.copyfileobj(g, f)
-        result_json = os.path.join(args.work, "test-result.json")
-        tables_md = os.path.join(args.work, "test-tables.md")
-        sh([EVAL, "--gt", os.path.join(args.data, "test-seen"), "--gt", os.path.join(args.data, "test-unseen"),
-            "--predictions", combined, "--json", result_json, "--markdown", tables_md,
-            "--pr-curves", os.path.join(args.work, "pr-curves")], log)
-        with open(result_json) as f:
-            result = json.load(f)
-        with open(tables_md) as f:
-            tables = f.read().strip()
+        gt_preds = {s: predictions(args, s, log, gt_masks=True) for s in ("val", "test-seen", "test-unseen")}
+        result, tables = score(args, preds, "test", log)
+        _, pose_tables = score(args, gt_preds, "test-gt-masks", log)
+        pose_tables = pose_tables[pose_tables.index("## Part pose errors"):]
 
         calib_dir = os.path.join(args.work, "calibration")
         sh([sys.executable, "-m", "dfgap.calibration", "--gt", os.path.join(args.data, "val"),
-            "--predictions", preds["val"], "--out", os.path.join(calib_dir, "val"), "--fit"], log)
+            "--predictions", gt_preds["val"], "--out", os.path.join(calib_dir, "val"), "--fit"], log)
         fitted = os.path.join(calib_dir, "val", "calibration.json")
         calib_sections = []
         for s in ("val", "test-seen", "test-unseen"):
             d = os.path.join(calib_dir, s)
             if s != "val":
                 sh([sys.executable, "-m", "dfgap.calibration", "--gt", os.path.join(args.data, s),
-                    "--predictions", preds[s], "--out", d, "--apply", fitted], log)
+                    "--predictions", gt_preds[s], "--out", d, "--apply", fitted], log)
             for png in sorted(os.listdir(d)):
                 if png.endswith(".png"):
                     shutil.copyfile(os.path.join(d, png), os.path.join(assets, f"{s}-{png}"))
@@ -163,13 +172,23 @@ def main(argv=None) -> int:
             "",
             *target_rows(result),
             "",
+            "What these numbers mean for this model and what would reach the targets: model/weights/README.md.",
+            "",
             "## Tables 1 and 2 on test-seen and test-unseen",
             "",
             tables.replace("\n# ", "\n### ").replace("\n## ", "\n### "),
             "",
+            "## The pose stage alone, on the ground-truth part masks",
+            "",
+            "`dfgap.predict --gt-masks`: every annotated part posed, so these errors do not depend on what "
+            "segmentation found.",
+            "",
+            pose_tables.replace("## ", "### "),
+            "",
             "## Uncertainty calibration",
             "",
-            "Fitted on val, applied to the test splits (dfgap.calibration); plots in docs/results/.",
+            "The pose stage's predicted errors, on the ground-truth part masks: fitted on val, applied to the "
+            "test splits (dfgap.calibration); plots in docs/results/.",
             "",
         ]
         for s, md in calib_sections:
