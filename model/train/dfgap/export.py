@@ -18,7 +18,6 @@ and the problem; 1 the output could not be written.
 
 import argparse
 import copy
-import hashlib
 import json
 import math
 import os
@@ -28,7 +27,7 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 import torch
 
-from .model_file import STAGES, ModelFile, ModelFileError, read_model, write_model
+from .model_file import STAGES, ModelFile, ModelFileError, file_sha256, read_model, write_model
 
 CHECKPOINT_FORMAT = "dfgap-checkpoint"
 PRODUCER = "dfgap.export"
@@ -46,14 +45,6 @@ SUMMARY_KEYS = {
 
 class InputError(ValueError):
     """Bad input: reported as one line, exit status 2."""
-
-
-def _sha256(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def _first_line(e: BaseException) -> str:
@@ -136,7 +127,7 @@ def assemble(checkpoints: Dict[str, str], name: str):
             meta["iteration"][stage] = state["iteration"]
         if state.get("command") is not None:
             meta["command"][stage] = state["command"]
-        source: Dict[str, Any] = {"checkpoint_sha256": _sha256(path)}
+        source: Dict[str, Any] = {"checkpoint_sha256": file_sha256(path)}
         if isinstance(cfg.get("train"), dict):
             source["train"] = copy.deepcopy(cfg["train"])
         if isinstance(state.get("train_split"), str):

@@ -30,7 +30,6 @@ written.
 
 import argparse
 import copy
-import hashlib
 import math
 import os
 import sys
@@ -40,7 +39,7 @@ import numpy as np
 import torch
 
 from .crop import crop_part, mask_box
-from .model_file import ModelFileError, write_model
+from .model_file import ModelFileError, file_sha256, write_model
 from .seg_data import dd, resize_view
 from .seg_net import LEVELS, paste_masks
 
@@ -94,14 +93,6 @@ INT_TENSORS = ("seg.det.labels", "pose.cls")
 
 class InputError(ValueError):
     pass
-
-
-def _sha256(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def network_input(rgb: np.ndarray, size: int) -> torch.Tensor:
@@ -316,7 +307,7 @@ def write(out_dir: str, tensors: Dict[str, np.ndarray], cfg: Dict, golden: Dict[
     meta = {"name": "golden-" + os.path.splitext(os.path.basename(model_path))[0], "producer": PRODUCER,
             "producer_version": PRODUCER_VERSION, "stages": [s for s in ("seg", "pose")
                                                               if any(n.startswith(s + ".") for n in tensors)],
-            "golden": {**golden, "model_file": os.path.basename(model_path), "model_sha256": _sha256(model_path),
+            "golden": {**golden, "model_file": os.path.basename(model_path), "model_sha256": file_sha256(model_path),
                        "split": os.path.basename(os.path.normpath(split)), "options": options}}
     write_model(path, tensors, cfg, meta)
     return path

@@ -14,6 +14,7 @@ with cmp. The writer validates what it built with the reader's own checks, so it
 a file the reader refuses.
 """
 
+import hashlib
 import json
 import math
 import mmap
@@ -374,6 +375,16 @@ class ModelFile:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def file_sha256(path: str) -> str:
+    """Hex SHA-256 of a file, read in 1 MiB blocks: how model files and checkpoints are named in
+    the metadata of what is made from them."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
 
 def read_model(path: str) -> ModelFile:

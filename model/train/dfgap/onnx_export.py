@@ -53,7 +53,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from . import rolling_unet
-from .model_file import ModelFileError
+from .model_file import ModelFileError, file_sha256
 
 GRAPHS = ("seg_features", "seg_backbone_opencv", "seg_full", "pose_vit", "pose_full")
 BACKBONE_OUTPUTS = ("global", "stride4", "stride8")
@@ -651,15 +651,6 @@ def export_all(cfg: Dict, seg_net: Optional[nn.Module], pose_net: Optional[nn.Mo
     return manifest
 
 
-def _sha256(path: str) -> str:
-    import hashlib
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def load(model_path: str):
     """(config, seg net or None, pose net or None) from a model file; ModelFileError if it is
     missing, damaged or does not fit the graphs its config describes."""
@@ -698,7 +689,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         manifest = export_all(cfg, seg, pose, args.out, args.opset, args.seg_batch, args.pose_batch,
                               args.graph or GRAPHS,
-                              source={"model": os.path.abspath(args.model), "model_sha256": _sha256(args.model)})
+                              source={"model": os.path.abspath(args.model), "model_sha256": file_sha256(args.model)})
     except ExportError as e:
         print(f"dfgap.onnx_export: error: {e}", file=sys.stderr)
         return 1

@@ -13,12 +13,10 @@ tables of the pose branch need.
 """
 
 import argparse
-import os
 import sys
 import time
 from typing import Dict, List, Optional, Tuple
 
-import cv2
 import numpy as np
 import torch
 from torch.nn import functional as F

@@ -12,15 +12,14 @@ makes it bit for bit (docs/dataset.md).
 """
 
 import argparse
-import hashlib
 import json
 import os
 import shutil
 import subprocess
 import sys
-from typing import Dict, List, Optional
+from typing import Dict, List
 
-from .model_file import ModelFileError, read_model
+from .model_file import ModelFileError, file_sha256, read_model
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TRAIN_DIR = os.path.dirname(HERE)
@@ -36,14 +35,6 @@ def sh(cmd: List[str], log: str) -> None:
         r = subprocess.run(cmd, cwd=TRAIN_DIR, stdout=f, stderr=subprocess.STDOUT)
     if r.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd[:3])} failed (exit {r.returncode}); see {log}")
-
-
-def sha256(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def rel(path: str) -> str:
@@ -112,7 +103,7 @@ def main(argv=None) -> int:
     try:
         with read_model(args.model) as m:
             meta, cfg = m.meta, m.config
-        digest = sha256(args.model)
+        digest = file_sha256(args.model)
         preds = {s: predictions(args, s, log) for s in ("val", "test-seen", "test-unseen")}
         gt_preds = {s: predictions(args, s, log, gt_masks=True) for s in ("val", "test-seen", "test-unseen")}
         result, tables = score(args, preds, "test", log)
