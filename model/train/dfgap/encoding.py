@@ -13,6 +13,8 @@ from typing import Tuple
 import torch
 from torch import nn
 
+from .gelu import GELU
+
 L_MAX = 3
 NUM_SH = (L_MAX + 1) ** 2  # 16
 
@@ -104,7 +106,7 @@ class KeypointEncoding(nn.Module):
         elif kind in ("cos_spherical", "cos_xyz"):
             self.proj = nn.Linear(3 * 2 * n_freq, self.out_dim)
         else:
-            self.mlp = nn.Sequential(nn.Linear(3, 64), nn.GELU(), nn.Linear(64, self.out_dim))
+            self.mlp = nn.Sequential(nn.Linear(3, 64), GELU(), nn.Linear(64, self.out_dim))
 
     def _cosine(self, v: torch.Tensor) -> torch.Tensor:
         a = v.unsqueeze(-1) * self.freqs  # (..., 3, F)

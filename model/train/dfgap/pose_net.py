@@ -50,6 +50,7 @@ from torch import nn
 
 from .crop import crop_to_plane, lift_translation
 from .encoding import KeypointEncoding
+from .gelu import GELU
 from .losses import sample_map
 from .rotation import gram_schmidt
 from .symmetry import NUM_CLASSES
@@ -67,7 +68,7 @@ def keypoint_grid(n: int = GRID) -> torch.Tensor:
 
 
 def mlp(i: int, h: int, o: int) -> nn.Sequential:
-    return nn.Sequential(nn.Linear(i, h), nn.GELU(), nn.Linear(h, h), nn.GELU(), nn.Linear(h, o))
+    return nn.Sequential(nn.Linear(i, h), GELU(), nn.Linear(h, h), GELU(), nn.Linear(h, o))
 
 
 class PoseNet(nn.Module):
@@ -83,18 +84,18 @@ class PoseNet(nn.Module):
                        cfg["vit_mlp_ratio"], cfg["vit_layerscale"])
         self.geom_in = nn.Linear(4, gd)
         self.class_embed = nn.Embedding(NUM_CLASSES, gd) if cfg["class_input"] else None
-        self.geom_out = nn.Sequential(nn.GELU(), nn.Linear(gd, gd), nn.GELU())
+        self.geom_out = nn.Sequential(GELU(), nn.Linear(gd, gd), GELU())
         gdim = d + gd
         if self.use_keypoints:
             self.num_keypoints = int(cfg["num_keypoints"])
-            self.kp_head = nn.Sequential(nn.Linear(gdim, hid), nn.GELU(), nn.Linear(hid, 2 * self.num_keypoints))
+            self.kp_head = nn.Sequential(nn.Linear(gdim, hid), GELU(), nn.Linear(hid, 2 * self.num_keypoints))
             self._init_keypoints()
         else:
             self.num_keypoints = GRID * GRID
             self.register_buffer("grid", keypoint_grid())
         if self.use_depth:
             dh = int(cfg["depth_hidden"])
-            self.depth_head = nn.Sequential(nn.Linear(d + gdim + 2, dh), nn.GELU(), nn.Linear(dh, dh), nn.GELU(),
+            self.depth_head = nn.Sequential(nn.Linear(d + gdim + 2, dh), GELU(), nn.Linear(dh, dh), GELU(),
                                             nn.Linear(dh, 1))
             nn.init.zeros_(self.depth_head[-1].weight)
             nn.init.zeros_(self.depth_head[-1].bias)
@@ -103,7 +104,7 @@ class PoseNet(nn.Module):
             self.encoding = KeypointEncoding(cfg["encoding"], cfg["n_rbf"], tuple(cfg["rbf_range"]), cfg["rbf_sigma"],
                                              cfg["d_rho"], cfg["d_ang"])
             self.enc_proj = nn.Sequential(nn.Linear(self.num_keypoints * self.encoding.out_dim, cfg["enc_proj"]),
-                                          nn.GELU())
+                                          GELU())
             feat += int(cfg["enc_proj"])
         self.x_branch = mlp(feat, hid, 3)
         self.y_branch = mlp(feat, hid, 3)
@@ -111,7 +112,7 @@ class PoseNet(nn.Module):
         nn.init.zeros_(self.t_branch[-1].weight)
         nn.init.zeros_(self.t_branch[-1].bias)
         uh = int(cfg["uncertainty_hidden"])
-        self.uncertainty = nn.Sequential(nn.Linear(feat, uh), nn.GELU(), nn.Linear(uh, 2))
+        self.uncertainty = nn.Sequential(nn.Linear(feat, uh), GELU(), nn.Linear(uh, 2))
         with torch.no_grad():  # start near typical errors: 0.3 rad, 0.1 m
             self.uncertainty[-1].weight.mul_(0.1)
             self.uncertainty[-1].bias.copy_(torch.tensor([2 * math.log(0.3), 2 * math.log(0.1)]))

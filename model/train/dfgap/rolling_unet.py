@@ -17,6 +17,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from .gelu import gelu
+
 WIDTHS = {"S": (16, 32, 64, 128, 256), "M": (32, 64, 128, 256, 512), "L": (64, 128, 256, 512, 1024)}
 
 
@@ -50,7 +52,7 @@ class FeatureIncentive(nn.Module):
         self.norm = nn.LayerNorm(cout, eps=eps)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        y = F.gelu(self.proj(x)).permute(0, 2, 3, 1)
+        y = gelu(self.proj(x)).permute(0, 2, 3, 1)
         return self.norm(y).permute(0, 3, 1, 2)
 
 
@@ -71,9 +73,9 @@ class Lo2(nn.Module):
         return fc(x.permute(0, 2, 3, 1)).permute(0, 3, 1, 2)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        b1 = F.gelu(self._linear(self.fc_h1, channel_roll(x, 2)))
+        b1 = gelu(self._linear(self.fc_h1, channel_roll(x, 2)))
         b1 = self._linear(self.fc_w1, channel_roll(b1, 3)) + x
-        b2 = F.gelu(self._linear(self.fc_w2, channel_roll(x, 3, -1)))
+        b2 = gelu(self._linear(self.fc_w2, channel_roll(x, 3, -1)))
         b2 = self._linear(self.fc_h2, channel_roll(b2, 2)) + x
         mlp = torch.cat([b1, b2], dim=1).permute(0, 2, 3, 1)
         mlp = self.fuse_mlp(self.norm(mlp)) + x.permute(0, 2, 3, 1)

@@ -23,6 +23,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from .gelu import gelu
+
 
 class Attention(nn.Module):
     def __init__(self, dim: int, heads: int):
@@ -67,7 +69,7 @@ class Block(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         x = x + self.ls1(self.attn(self.norm1(x)))
-        return x + self.ls2(self.fc2(F.gelu(self.fc1(self.norm2(x)))))
+        return x + self.ls2(self.fc2(gelu(self.fc1(self.norm2(x)))))
 
 
 class ViT(nn.Module):
