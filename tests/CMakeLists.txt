@@ -21,3 +21,33 @@ add_test(NAME python_reference_model
          COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider tests
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/model/train)
 set_tests_properties(python_reference_model PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
+# The PLC interface against real Modbus peers (docs/modbus.md): mbpoll and Debian's pymodbus
+# drive dfgap-plc-demo over TCP on 127.0.0.1 (tests/plc/).
+add_test(NAME plc_modbus_tcp
+         COMMAND /usr/bin/python3 -m unittest -v test_modbus_tcp
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/plc)
+set_tests_properties(plc_modbus_tcp PROPERTIES TIMEOUT 300
+  ENVIRONMENT "DFGAP_PLC_DEMO=$<TARGET_FILE:dfgap-plc-demo>;PYTHONDONTWRITEBYTECODE=1")
+
+# ... and over RTU on a socat pseudo-terminal pair (mbpoll -m rtu, pymodbus's serial client).
+add_test(NAME plc_modbus_rtu
+         COMMAND /usr/bin/python3 -m unittest -v test_modbus_rtu
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/plc)
+set_tests_properties(plc_modbus_rtu PROPERTIES TIMEOUT 300
+  ENVIRONMENT "DFGAP_PLC_DEMO=$<TARGET_FILE:dfgap-plc-demo>;PYTHONDONTWRITEBYTECODE=1")
+
+# GPIO against the kernel's gpio-sim driver in an emulated machine (tests/hil/hil.sh): a trigger
+# edge from the sim side gives a result-valid edge the sim side reads. Skips (exit 77, reason
+# printed) only where the machine cannot boot the x86-64 guest; the kernel, the out-of-tree
+# modules and the base initramfs are cached under ~/.cache/dfgap/hil.
+add_test(NAME hil_gpio_sim
+         COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh gpio_sim $<TARGET_FILE:dfgap-plc-demo> mbpoll)
+set_tests_properties(hil_gpio_sim PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77)
+
+# docs/modbus.md's worked example, run against dfgap-plc-demo: the document prints what mbpoll prints.
+add_test(NAME plc_docs_example
+         COMMAND /usr/bin/python3 -m unittest -v test_docs_example
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/plc)
+set_tests_properties(plc_docs_example PROPERTIES TIMEOUT 120
+  ENVIRONMENT "DFGAP_PLC_DEMO=$<TARGET_FILE:dfgap-plc-demo>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")

@@ -1,0 +1,2 @@
+add_subdirectory(grasp)
+add_subdirectory(plc_demo)

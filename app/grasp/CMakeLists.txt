@@ -1,0 +1,6 @@
+# Grasp targets: geometry from part class + pose (no devices, no model).
+add_library(dfgap_grasp grasp_target.cc)
+target_link_libraries(dfgap_grasp PUBLIC dfgap_dataset Eigen3::Eigen)
+
+dfgap_test(grasp_test grasp_target_test.cc)
+target_link_libraries(grasp_test PRIVATE dfgap_grasp)

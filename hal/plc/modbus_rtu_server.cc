@@ -1,0 +1,214 @@
+#include "hal/plc/modbus_rtu_server.h"
+
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#include <modbus/modbus.h>
+
+#include "hal/plc/modbus_responder.h"
+
+namespace dfgap::plc {
+namespace {
+
+modbus_t* as_ctx(void* p) { return static_cast<modbus_t*>(p); }
+
+uint16_t crc16(const uint8_t* p, int n) {
+  uint16_t crc = 0xFFFF;
+  for (int i = 0; i < n; ++i) {
+    crc ^= p[i];
+    for (int b = 0; b < 8; ++b) crc = (crc & 1) ? static_cast<uint16_t>((crc >> 1) ^ 0xA001) : crc >> 1;
+  }
+  return crc;
+}
+
+// Bytes of a request after slave and function code up to (not including) a byte count that
+// follows, and where that count sits; -1: the length is not known from the function code.
+struct Shape {
+  int fixed;
+  int count_at;  // index into the body of a byte count adding to the length; -1: none
+};
+Shape request_shape(uint8_t function) {
+  switch (function) {
+    case 1: case 2: case 3: case 4: case 5: case 6: case 8: return {4, -1};
+    case 7: case 11: case 12: case 17: return {0, -1};
+    case 15: case 16: return {5, 4};
+    case 20: case 21: return {1, 0};
+    case 22: return {6, -1};
+    case 23: return {9, 8};
+    case 24: return {2, -1};
+    default: return {-1, -1};
+  }
+}
+
+// Frame reading for a server on a multi-drop line. libmodbus 3.1.6's modbus_receive, after a
+// request for another slave, takes the next frame to be that slave's reply and discards it: where
+// that slave is absent or slow, the next request for us is lost and the line falls out of step.
+// Here a frame for us is read by its function code (byte timeout between bytes), and anything
+// else (another slave's traffic, a bad CRC, an unknown function) is skipped up to the next
+// silence of 3.5 characters, which is how Modbus RTU delimits frames.
+class FrameReader {
+ public:
+  FrameReader(const RtuServerConfig& c, int stop_fd) : c_(c), stop_fd_(stop_fd) {
+    const int bits = 1 + c.data_bits + (c.parity == 'N' ? 0 : 1) + c.stop_bits;
+    gap_us_ = c.baud > 19200 ? 1750 : static_cast<int>(3.5 * bits * 1e6 / c.baud);
+  }
+  enum Outcome { kFrame, kSkipped, kBad, kStop, kDeviceError };
+
+  Outcome read(int fd, uint8_t* buf, int& length) {
+    length = 0;
+    pollfd p[2] = {{fd, POLLIN, 0}, {stop_fd_, POLLIN, 0}};
+    if (poll(p, 2, -1) < 0) return errno == EINTR ? kSkipped : kDeviceError;
+    if (p[1].revents) return kStop;
+    if (p[0].revents & (POLLERR | POLLNVAL | POLLHUP)) return kDeviceError;
+    if (!get(fd, buf, length, 2, c_.byte_timeout_ms)) return skip(fd, kBad);
+    if (buf[0] != c_.slave_id && buf[0] != MODBUS_BROADCAST_ADDRESS) return skip(fd, kSkipped);
+    const Shape shape = request_shape(buf[1]);
+    if (shape.fixed < 0) return skip(fd, kBad);
+    if (!get(fd, buf, length, 2 + shape.fixed, c_.byte_timeout_ms)) return skip(fd, kBad);
+    int total = 2 + shape.fixed + 2;
+    if (shape.count_at >= 0) total += buf[2 + shape.count_at];
+    if (total > MODBUS_RTU_MAX_ADU_LENGTH || !get(fd, buf, length, total, c_.byte_timeout_ms))
+      return skip(fd, kBad);
+    const uint16_t crc = crc16(buf, total - 2);
+    if (buf[total - 2] != (crc & 0xFF) || buf[total - 1] != (crc >> 8)) return skip(fd, kBad);
+    return kFrame;
+  }
+
+ private:
+  // Reads until buf holds `want` bytes, waiting at most timeout_ms for each chunk.
+  bool get(int fd, uint8_t* buf, int& have, int want, int timeout_ms) {
+    while (have < want) {
+      pollfd p{fd, POLLIN, 0};
+      if (poll(&p, 1, timeout_ms) <= 0) return false;
+      const ssize_t n = ::read(fd, buf + have, static_cast<size_t>(want - have));
+      if (n <= 0) return false;
+      have += static_cast<int>(n);
+    }
+    return true;
+  }
+  // Drops bytes until the line has been silent for one frame gap.
+  Outcome skip(int fd, Outcome outcome) {
+    uint8_t junk[256];
+    for (;;) {
+      pollfd p{fd, POLLIN, 0};
+      const int r = poll(&p, 1, std::max(1, (gap_us_ + 999) / 1000));
+      if (r <= 0 || (p.revents & (POLLERR | POLLHUP | POLLNVAL))) return outcome;
+      if (::read(fd, junk, sizeof junk) <= 0) return outcome;
+    }
+  }
+
+  const RtuServerConfig& c_;
+  const int stop_fd_;
+  int gap_us_;
+};
+
+Status configure(modbus_t* ctx, const RtuServerConfig& c) {
+  if (modbus_set_slave(ctx, c.slave_id) < 0) return Error{"slave id: " + std::string(modbus_strerror(errno))};
+  const auto ms = static_cast<uint32_t>(c.byte_timeout_ms);  // libmodbus wants microseconds < 10^6
+  modbus_set_byte_timeout(ctx, ms / 1000, (ms % 1000) * 1000);
+  modbus_set_error_recovery(ctx, MODBUS_ERROR_RECOVERY_NONE);
+  if (modbus_connect(ctx) < 0) return Error{c.device + ": cannot open: " + modbus_strerror(errno)};
+  if (c.rs485 && modbus_rtu_set_serial_mode(ctx, MODBUS_RTU_RS485) < 0) {
+    const std::string why = modbus_strerror(errno);
+    modbus_close(ctx);
+    return Error{c.device + ": the driver has no RS-485 mode (TIOCSRS485: " + why +
+                 "); use an adapter that switches direction itself and rs485 off, or rts up/down"};
+  }
+  if (c.rts != "none") {
+    const int mode = c.rts == "up" ? MODBUS_RTU_RTS_UP : MODBUS_RTU_RTS_DOWN;
+    if (modbus_rtu_set_rts(ctx, mode) < 0 ||
+        (c.rts_delay_us >= 0 && modbus_rtu_set_rts_delay(ctx, c.rts_delay_us) < 0)) {
+      const std::string why = modbus_strerror(errno);
+      modbus_close(ctx);
+      return Error{c.device + ": RTS control: " + why};
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<std::unique_ptr<ModbusRtuServer>> ModbusRtuServer::start(const RtuServerConfig& config,
+                                                                 PlcHandshake& plc) {
+  if (config.device.empty()) return Error{"rtu: no serial device given"};
+  if (config.parity != 'N' && config.parity != 'E' && config.parity != 'O')
+    return Error{"rtu parity '" + std::string(1, config.parity) + "': expected N, E or O"};
+  if (config.data_bits != 7 && config.data_bits != 8) return Error{"rtu data bits: 7 or 8"};
+  if (config.stop_bits != 1 && config.stop_bits != 2) return Error{"rtu stop bits: 1 or 2"};
+  if (config.slave_id < 1 || config.slave_id > 247) return Error{"rtu slave id: 1..247"};
+  if (config.rts != "none" && config.rts != "up" && config.rts != "down")
+    return Error{"rtu rts '" + config.rts + "': expected none, up or down"};
+  if (config.byte_timeout_ms < 1) return Error{"rtu byte_timeout_ms must be > 0"};
+  modbus_t* ctx = modbus_new_rtu(config.device.c_str(), config.baud, config.parity, config.data_bits,
+                                 config.stop_bits);
+  if (!ctx) return Error{config.device + ": " + modbus_strerror(errno) + " (baud " + std::to_string(config.baud) + ")"};
+  if (Status s = configure(ctx, config); !s) {
+    modbus_free(ctx);
+    return s.error();
+  }
+  const int stop = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  if (stop < 0) {
+    modbus_close(ctx);
+    modbus_free(ctx);
+    return Error{std::string("eventfd: ") + std::strerror(errno)};
+  }
+  return std::unique_ptr<ModbusRtuServer>(new ModbusRtuServer(config, plc, ctx, stop));
+}
+
+ModbusRtuServer::ModbusRtuServer(const RtuServerConfig& config, PlcHandshake& plc, void* ctx, int stop_fd)
+    : config_(config), plc_(plc), ctx_(ctx), stop_fd_(stop_fd) {
+  thread_ = std::thread([this] { serve(); });
+}
+
+ModbusRtuServer::~ModbusRtuServer() {
+  const uint64_t one = 1;
+  [[maybe_unused]] ssize_t n = write(stop_fd_, &one, sizeof one);
+  thread_.join();
+  modbus_close(as_ctx(ctx_));
+  modbus_free(as_ctx(ctx_));
+  close(stop_fd_);
+}
+
+RtuServerStats ModbusRtuServer::stats() const { return {requests_, exceptions_, bad_frames_, reopens_}; }
+
+void ModbusRtuServer::serve() {
+  modbus_t* ctx = as_ctx(ctx_);
+  ModbusResponder responder(plc_, config_.allow_writes);
+  FrameReader reader(config_, stop_fd_);
+  uint8_t request[MODBUS_RTU_MAX_ADU_LENGTH];
+  int backoff_ms = 100;
+  bool open = true;
+  for (;;) {
+    if (!open) {  // the device went away: reopen with back-off, stop still heard
+      pollfd s{stop_fd_, POLLIN, 0};
+      if (poll(&s, 1, backoff_ms) > 0) return;
+      backoff_ms = std::min(backoff_ms * 2, 5000);
+      if (!configure(ctx, config_)) continue;
+      ++reopens_;
+      open = true;
+      backoff_ms = 100;
+    }
+    int length = 0;
+    switch (reader.read(modbus_get_socket(ctx), request, length)) {
+      case FrameReader::kStop: return;
+      case FrameReader::kSkipped: continue;  // another slave's traffic
+      case FrameReader::kBad: ++bad_frames_; continue;
+      case FrameReader::kDeviceError:  // EIO, hang-up: the device is gone
+        modbus_close(ctx);
+        open = false;
+        continue;
+      case FrameReader::kFrame: break;
+    }
+    const uint64_t before = responder.counters().exceptions;
+    responder.answer(ctx, request, length);
+    ++requests_;
+    exceptions_ += responder.counters().exceptions - before;
+  }
+}
+
+}  // namespace dfgap::plc

@@ -1,0 +1,167 @@
+"""Modbus RTU against real peers over a socat pseudo-terminal pair: dfgap-plc-demo serves one
+end, mbpoll and pymodbus's serial client talk on the other (docs/modbus.md). Run by ctest
+(plc_modbus_rtu) with DFGAP_PLC_DEMO set."""
+import os
+import struct
+import subprocess
+import tempfile
+import time
+import unittest
+
+from pymodbus.client import ModbusSerialClient
+
+import peer
+from peer import Demo, mbpoll, mbpoll_values
+
+peer.require_tools("mbpoll", "socat")
+
+
+def crc16(frame):
+    crc = 0xFFFF
+    for b in frame:
+        crc ^= b
+        for _ in range(8):
+            crc = (crc >> 1) ^ 0xA001 if crc & 1 else crc >> 1
+    return struct.pack("<H", crc)
+
+
+class PtyPair:
+    """socat joins two pseudo-terminals: what is written to one is read from the other."""
+
+    def __enter__(self):
+        self.dir = tempfile.TemporaryDirectory()
+        self.server = os.path.join(self.dir.name, "server")
+        self.client = os.path.join(self.dir.name, "client")
+        self.proc = subprocess.Popen(["socat", f"pty,raw,echo=0,link={self.server}",
+                                      f"pty,raw,echo=0,link={self.client}"],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 10
+        while not (os.path.exists(self.server) and os.path.exists(self.client)):
+            if time.monotonic() > deadline or self.proc.poll() is not None:
+                raise RuntimeError("socat made no pty pair: " + self.proc.stderr.read().decode())
+            time.sleep(0.02)
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.terminate()
+        self.proc.wait()
+        self.proc.stderr.close()
+        self.dir.cleanup()
+        return False
+
+
+def serial_client(path, **kw):
+    # Parity "N" on the client end whatever the server uses: a pty carries bytes, not bits, and
+    # recent kernels keep no PARENB on a pty, so pyserial's second tcsetattr with PARENB set fails
+    # with EINVAL (libmodbus and mbpoll set the port once and are not affected).
+    c = ModbusSerialClient(port=path, baudrate=kw.pop("baudrate", 19200), parity=kw.pop("parity", "N"),
+                           stopbits=kw.pop("stopbits", 1), bytesize=8, timeout=1, retries=0, **kw)
+    assert c.connect(), "pymodbus could not open " + path
+    return c
+
+
+def regs(c, address, count, slave=1):
+    rr = c.read_holding_registers(address, count, slave=slave)
+    assert not rr.isError(), f"read {address}+{count}: {rr}"
+    return rr.registers
+
+
+class Rtu(unittest.TestCase):
+    def test_mbpoll_reads_and_gets_exceptions(self):
+        with PtyPair() as pty, Demo("--rtu", pty.server, tcp=False) as d:
+            common = ["-m", "rtu", "-b", 19200, "-P", "even", "-a", 1, "-0", "-1"]
+            rc, out = mbpoll(*common, "-r", 10, "-c", 6, pty.client)
+            self.assertEqual(rc, 0, out)
+            v = mbpoll_values(out)
+            self.assertEqual(int(v[10]), peer.ST_ONLINE)
+            self.assertEqual((v[13], v[14], v[15]), ("1", "16", "0"))
+            rc, out = mbpoll(*common, "-r", 5000, "-c", 2, pty.client)
+            self.assertIn("Illegal data address", out)
+            rc, out = mbpoll(*common, "-t", 0, "-r", 0, pty.client)
+            self.assertIn("Illegal function", out)
+            # Another slave's address: nobody answers, and the line is fine afterwards.
+            rc, out = mbpoll("-m", "rtu", "-b", 19200, "-P", "even", "-a", 7, "-0", "-1", "-o", "0.3", "-r", 10,
+                             pty.client)
+            self.assertNotEqual(rc, 0)
+            self.assertIn("timed out", out.lower())
+            rc, out = mbpoll(*common, "-r", 13, pty.client)
+            self.assertEqual(mbpoll_values(out)[13], "1", out)
+        self.assertIn("modbus rtu on " + pty.server + ", 19200 8E1, slave 1", d.output())
+
+    def test_handshake_with_pymodbus(self):
+        with PtyPair() as pty, Demo("--rtu", pty.server, "--slave", "17", "--baud", "115200", "--parity", "N",
+                                     "--stop-bits", "2", "--process-ms", "100", tcp=False) as d:
+            c = serial_client(pty.client, baudrate=115200, parity="N", stopbits=2)
+            c.write_register(peer.CONTROL, peer.CTL_TRIGGER_ENABLE, slave=17)
+            self.assertTrue(regs(c, peer.STATUS, 1, 17)[0] & peer.ST_READY)
+            c.write_register(peer.CONTROL, peer.CTL_TRIGGER_ENABLE | peer.CTL_TRIGGER, slave=17)
+            st = regs(c, peer.STATUS, 1, 17)[0]
+            self.assertTrue(st & peer.ST_BUSY, hex(st))
+            deadline = time.monotonic() + 5
+            while not regs(c, peer.STATUS, 1, 17)[0] & peer.ST_RESULT_VALID:
+                self.assertLess(time.monotonic(), deadline)
+                time.sleep(0.01)
+            head = regs(c, peer.RESULT_ID, 17, 17)
+            self.assertEqual(peer.u32(head, 0), 1)
+            self.assertEqual(head[peer.PART_COUNT - peer.RESULT_ID], 3)
+            rec = regs(c, peer.FLOAT_RECORDS, peer.RECORD_USED, 17)
+            self.assertEqual(peer.u32(rec, 0), 1)
+            self.assertAlmostEqual(peer.f32(rec, 12 + 4), 800.0)  # z of part 0, mm
+            c.write_register(peer.CONTROL, peer.CTL_TRIGGER_ENABLE | peer.CTL_RESULT_ACK, slave=17)
+            self.assertFalse(regs(c, peer.STATUS, 1, 17)[0] & peer.ST_RESULT_VALID)
+            c.close()
+        self.assertIn("115200 8N2, slave 17", d.output())
+
+    def test_broadcast_writes_are_applied_silently(self):
+        with PtyPair() as pty, Demo("--rtu", pty.server, tcp=False) as d:
+            c = serial_client(pty.client)
+            line = c.socket  # pymodbus's pyserial port, for raw frames
+            line.timeout = 0.3
+            frame = bytes([0, 6, 0, 0, 0, 1])  # slave 0: TRIGGER_ENABLE
+            line.write(frame + crc16(frame))
+            self.assertEqual(line.read(8), b"")  # no reply to a broadcast
+            frame = bytes([0, 6, 0, 10, 0, 1])  # an illegal broadcast: no exception either
+            line.write(frame + crc16(frame))
+            self.assertEqual(line.read(5), b"")
+            self.assertEqual(regs(c, peer.CONTROL, 1), [peer.CTL_TRIGGER_ENABLE])
+            c.close()
+            self.assertTrue(d.alive())
+
+    def test_bad_crc_and_cut_frames_are_dropped(self):
+        with PtyPair() as pty, Demo("--rtu", pty.server, tcp=False) as d:
+            c = serial_client(pty.client)
+            line = c.socket
+            line.timeout = 0.3
+            frame = bytes([1, 3, 0, 13, 0, 1])
+            line.write(frame + b"\x00\x00")  # wrong CRC
+            self.assertEqual(line.read(7), b"")
+            line.write(frame[:4])  # cut short: the byte timeout ends it
+            self.assertEqual(line.read(7), b"")
+            time.sleep(0.2)
+            line.write(frame + crc16(frame))
+            reply = line.read(7)
+            self.assertEqual(reply[:5], bytes([1, 3, 2, 0, 1]))
+            self.assertEqual(reply[5:], crc16(reply[:5]))
+            # Another slave's request right before ours: ours is still answered.
+            other = bytes([9, 3, 0, 13, 0, 1])
+            line.write(other + crc16(other))
+            time.sleep(0.01)
+            line.write(frame + crc16(frame))
+            self.assertEqual(line.read(7)[:5], bytes([1, 3, 2, 0, 1]))
+            c.close()
+        self.assertRegex(d.output(), r"rtu requests 2, exceptions 0, bad frames 2")
+
+    def test_rs485_mode_on_a_driver_without_it_is_a_setup_error(self):
+        with PtyPair() as pty:
+            p = subprocess.run([peer.DEMO, "--no-tcp", "--rtu", pty.server, "--rs485"], capture_output=True,
+                               text=True, timeout=20)
+            self.assertEqual(p.returncode, 1)
+            self.assertIn("no RS-485 mode", p.stderr)
+            p = subprocess.run([peer.DEMO, "--no-tcp", "--rtu", pty.server + ".missing"], capture_output=True,
+                               text=True, timeout=20)
+            self.assertEqual(p.returncode, 1)
+            self.assertIn("cannot open", p.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
