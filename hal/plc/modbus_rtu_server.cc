@@ -17,6 +17,12 @@ namespace {
 
 modbus_t* as_ctx(void* p) { return static_cast<modbus_t*>(p); }
 
+// libmodbus's RTU close skips a device that is not open, so this is safe after a failed connect.
+void close_and_free(void* p) {
+  modbus_close(as_ctx(p));
+  modbus_free(as_ctx(p));
+}
+
 uint16_t crc16(const uint8_t* p, int n) {
   uint16_t crc = 0xFFFF;
   for (int i = 0; i < n; ++i) {
@@ -147,45 +153,36 @@ Result<std::unique_ptr<ModbusRtuServer>> ModbusRtuServer::start(const RtuServerC
   modbus_t* ctx = modbus_new_rtu(config.device.c_str(), config.baud, config.parity, config.data_bits,
                                  config.stop_bits);
   if (!ctx) return Error{config.device + ": " + modbus_strerror(errno) + " (baud " + std::to_string(config.baud) + ")"};
-  if (Status s = configure(ctx, config); !s) {
-    modbus_free(ctx);
-    return s.error();
-  }
-  const int stop = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (stop < 0) {
-    modbus_close(ctx);
-    modbus_free(ctx);
-    return Error{std::string("eventfd: ") + std::strerror(errno)};
-  }
-  return std::unique_ptr<ModbusRtuServer>(new ModbusRtuServer(config, plc, ctx, stop));
+  ModbusRtuServer::Context owned(ctx, &close_and_free);
+  if (Status s = configure(ctx, config); !s) return s.error();
+  UniqueFd stop(eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
+  if (!stop) return Error{std::string("eventfd: ") + std::strerror(errno)};
+  return std::unique_ptr<ModbusRtuServer>(new ModbusRtuServer(config, plc, std::move(owned), std::move(stop)));
 }
 
-ModbusRtuServer::ModbusRtuServer(const RtuServerConfig& config, PlcHandshake& plc, void* ctx, int stop_fd)
-    : config_(config), plc_(plc), ctx_(ctx), stop_fd_(stop_fd) {
+ModbusRtuServer::ModbusRtuServer(const RtuServerConfig& config, PlcHandshake& plc, Context ctx, UniqueFd stop_fd)
+    : config_(config), plc_(plc), ctx_(std::move(ctx)), stop_fd_(std::move(stop_fd)) {
   thread_ = std::thread([this] { serve(); });
 }
 
 ModbusRtuServer::~ModbusRtuServer() {
   const uint64_t one = 1;
-  [[maybe_unused]] ssize_t n = write(stop_fd_, &one, sizeof one);
+  [[maybe_unused]] ssize_t n = write(stop_fd_.get(), &one, sizeof one);
   thread_.join();
-  modbus_close(as_ctx(ctx_));
-  modbus_free(as_ctx(ctx_));
-  close(stop_fd_);
 }
 
 RtuServerStats ModbusRtuServer::stats() const { return {requests_, exceptions_, bad_frames_, reopens_}; }
 
 void ModbusRtuServer::serve() {
-  modbus_t* ctx = as_ctx(ctx_);
+  modbus_t* ctx = as_ctx(ctx_.get());
   ModbusResponder responder(plc_, config_.allow_writes);
-  FrameReader reader(config_, stop_fd_);
+  FrameReader reader(config_, stop_fd_.get());
   uint8_t request[MODBUS_RTU_MAX_ADU_LENGTH];
   int backoff_ms = 100;
   bool open = true;
   for (;;) {
     if (!open) {  // the device went away: reopen with back-off, stop still heard
-      pollfd s{stop_fd_, POLLIN, 0};
+      pollfd s{stop_fd_.get(), POLLIN, 0};
       if (poll(&s, 1, backoff_ms) > 0) return;
       backoff_ms = std::min(backoff_ms * 2, 5000);
       if (!configure(ctx, config_)) continue;

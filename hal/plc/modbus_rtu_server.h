@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "common/result.h"
+#include "common/unique_fd.h"
 #include "hal/plc/plc_handshake.h"
 
 namespace dfgap::plc {
@@ -47,13 +48,14 @@ class ModbusRtuServer {
   RtuServerStats stats() const;
 
  private:
-  ModbusRtuServer(const RtuServerConfig& config, PlcHandshake& plc, void* ctx, int stop_fd);
+  using Context = std::unique_ptr<void, void (*)(void*)>;  // a modbus_t*, closed and freed
+  ModbusRtuServer(const RtuServerConfig& config, PlcHandshake& plc, Context ctx, UniqueFd stop_fd);
   void serve();
 
   const RtuServerConfig config_;
   PlcHandshake& plc_;
-  void* ctx_;  // modbus_t*, owned
-  const int stop_fd_;
+  Context ctx_;
+  const UniqueFd stop_fd_;
   std::atomic<uint64_t> requests_{0}, exceptions_{0}, bad_frames_{0}, reopens_{0};
   std::thread thread_;
 };

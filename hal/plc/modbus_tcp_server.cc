@@ -58,39 +58,31 @@ Result<std::unique_ptr<ModbusTcpServer>> ModbusTcpServer::start(const TcpServerC
   std::signal(SIGPIPE, SIG_IGN);
 
   const std::string where = config.bind_address + ":" + std::to_string(config.port);
-  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return errno_error("socket");
+  UniqueFd fd(socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  if (!fd) return errno_error("socket");
   const int one = 1;
-  setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0 || listen(fd, SOMAXCONN) < 0) {
-    Error e = errno_error("modbus tcp " + where);
-    close(fd);
-    return e;
-  }
+  setsockopt(fd.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  if (bind(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0 || listen(fd.get(), SOMAXCONN) < 0)
+    return errno_error("modbus tcp " + where);
   socklen_t len = sizeof addr;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-  const int stop = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (stop < 0) {
-    close(fd);
-    return errno_error("eventfd");
-  }
-  return std::unique_ptr<ModbusTcpServer>(new ModbusTcpServer(
-      config, plc, std::move(*allow), std::move(*write_allow), fd, stop, ntohs(addr.sin_port)));
+  getsockname(fd.get(), reinterpret_cast<sockaddr*>(&addr), &len);
+  UniqueFd stop(eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
+  if (!stop) return errno_error("eventfd");
+  return std::unique_ptr<ModbusTcpServer>(new ModbusTcpServer(config, plc, std::move(*allow), std::move(*write_allow),
+                                                              std::move(fd), std::move(stop), ntohs(addr.sin_port)));
 }
 
 ModbusTcpServer::ModbusTcpServer(const TcpServerConfig& config, PlcHandshake& plc, AddressFilter allow,
-                                 AddressFilter write_allow, int listen_fd, int stop_fd, uint16_t port)
+                                 AddressFilter write_allow, UniqueFd listen_fd, UniqueFd stop_fd, uint16_t port)
     : config_(config), plc_(plc), allow_(std::move(allow)), write_allow_(std::move(write_allow)),
-      listen_fd_(listen_fd), stop_fd_(stop_fd), port_(port) {
+      listen_fd_(std::move(listen_fd)), stop_fd_(std::move(stop_fd)), port_(port) {
   acceptor_ = std::thread([this] { accept_loop(); });
 }
 
 ModbusTcpServer::~ModbusTcpServer() {
   const uint64_t one = 1;
-  [[maybe_unused]] ssize_t n = write(stop_fd_, &one, sizeof one);  // stays readable: every thread sees it
+  [[maybe_unused]] ssize_t n = write(stop_fd_.get(), &one, sizeof one);  // stays readable: every thread sees it
   acceptor_.join();
-  close(listen_fd_);
-  close(stop_fd_);
 }
 
 TcpServerStats ModbusTcpServer::stats() const {
@@ -101,11 +93,10 @@ TcpServerStats ModbusTcpServer::stats() const {
 void ModbusTcpServer::reap(bool all) {
   for (auto it = connections_.begin(); it != connections_.end();) {
     Connection& c = **it;
-    if (all) shutdown(c.fd, SHUT_RDWR);  // wakes a thread inside modbus_receive or send
+    if (all) shutdown(c.fd.get(), SHUT_RDWR);  // wakes a thread inside modbus_receive or send
     if (all || c.done) {
       c.thread.join();
-      close(c.fd);
-      it = connections_.erase(it);
+      it = connections_.erase(it);  // closes the socket
     } else {
       ++it;
     }
@@ -114,27 +105,26 @@ void ModbusTcpServer::reap(bool all) {
 
 void ModbusTcpServer::accept_loop() {
   for (;;) {
-    pollfd p[2] = {{listen_fd_, POLLIN, 0}, {stop_fd_, POLLIN, 0}};
+    pollfd p[2] = {{listen_fd_.get(), POLLIN, 0}, {stop_fd_.get(), POLLIN, 0}};
     poll(p, 2, 200);
     reap(false);
     if (p[1].revents) break;
     if (!(p[0].revents & POLLIN)) continue;
     sockaddr_in peer{};
     socklen_t len = sizeof peer;
-    const int fd = accept4(listen_fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC);
-    if (fd < 0) {
+    UniqueFd accepted(accept4(listen_fd_.get(), reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC));
+    if (!accepted) {
       if (errno == EMFILE || errno == ENFILE) poll(nullptr, 0, 100);  // out of fds: do not spin
       continue;
     }
     const uint32_t address = ntohl(peer.sin_addr.s_addr);
     if (!allow_.admits(address)) {
       ++refused_address_;
-      close(fd);
       continue;
     }
+    const int fd = accepted.get();
     if (active_ >= uint64_t(config_.max_connections) || fd >= FD_SETSIZE) {
       ++refused_limit_;
-      close(fd);
       continue;
     }
     const int one = 1;
@@ -147,7 +137,7 @@ void ModbusTcpServer::accept_loop() {
     setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &send_buffer, sizeof send_buffer);
 
     auto c = std::make_unique<Connection>();
-    c->fd = fd;
+    c->fd = std::move(accepted);
     c->may_write = config_.allow_writes && write_allow_.admits(address);
     ++accepted_;
     ++active_;
@@ -157,8 +147,7 @@ void ModbusTcpServer::accept_loop() {
     } catch (const std::system_error&) {  // no thread to be had: refuse rather than fail
       --active_;
       ++refused_limit_;
-      close(fd);
-      continue;
+      continue;  // c and its socket go here
     }
     connections_.push_back(std::move(c));
   }
@@ -166,9 +155,11 @@ void ModbusTcpServer::accept_loop() {
 }
 
 void ModbusTcpServer::serve(Connection& c) {
-  modbus_t* ctx = modbus_new_tcp("127.0.0.1", 502);  // the address is unused: the socket is set below
-  if (ctx) {
-    modbus_set_socket(ctx, c.fd);
+  // The address is unused: the socket is set below. Freeing the context leaves the socket open
+  // until the acceptor reaps this connection.
+  std::unique_ptr<modbus_t, decltype(&modbus_free)> context(modbus_new_tcp("127.0.0.1", 502), &modbus_free);
+  if (modbus_t* ctx = context.get()) {
+    modbus_set_socket(ctx, c.fd.get());
     // libmodbus refuses microseconds >= 10^6 (and would keep its 0.5 s default): split them.
     const auto ms = static_cast<uint32_t>(config_.byte_timeout_ms);
     modbus_set_byte_timeout(ctx, ms / 1000, (ms % 1000) * 1000);
@@ -177,7 +168,7 @@ void ModbusTcpServer::serve(Connection& c) {
     uint8_t request[MODBUS_TCP_MAX_ADU_LENGTH];
     const int idle_ms = config_.idle_timeout_s > 0 ? config_.idle_timeout_s * 1000 : -1;
     for (;;) {
-      pollfd p[2] = {{c.fd, POLLIN, 0}, {stop_fd_, POLLIN, 0}};
+      pollfd p[2] = {{c.fd.get(), POLLIN, 0}, {stop_fd_.get(), POLLIN, 0}};
       if (poll(p, 2, idle_ms) <= 0 || p[1].revents || !(p[0].revents & (POLLIN | POLLHUP | POLLERR))) break;
       const int rc = modbus_receive(ctx, request);
       if (rc < 0) {
@@ -193,7 +184,7 @@ void ModbusTcpServer::serve(Connection& c) {
         break;
       }
       // An unknown function: libmodbus stopped after its code; skip its body, answer exception 1.
-      if (length > rc - 6 && !discard(c.fd, length - (rc - 6), config_.byte_timeout_ms)) {
+      if (length > rc - 6 && !discard(c.fd.get(), length - (rc - 6), config_.byte_timeout_ms)) {
         ++dropped_timeout_;
         break;
       }
@@ -206,8 +197,8 @@ void ModbusTcpServer::serve(Connection& c) {
         break;
       }
     }
-    modbus_free(ctx);  // the socket stays open until the acceptor reaps this connection
   }
+  context.reset();
   --active_;
   c.done = true;
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/result.h"
+#include "common/unique_fd.h"
 #include "hal/plc/address_filter.h"
 #include "hal/plc/plc_handshake.h"
 
@@ -54,13 +55,13 @@ class ModbusTcpServer {
 
  private:
   struct Connection {
-    int fd = -1;
+    UniqueFd fd;
     bool may_write = false;
     std::thread thread;
     std::atomic<bool> done{false};
   };
   ModbusTcpServer(const TcpServerConfig& config, PlcHandshake& plc, AddressFilter allow,
-                  AddressFilter write_allow, int listen_fd, int stop_fd, uint16_t port);
+                  AddressFilter write_allow, UniqueFd listen_fd, UniqueFd stop_fd, uint16_t port);
   void accept_loop();
   void serve(Connection& c);
   void reap(bool all);
@@ -68,7 +69,7 @@ class ModbusTcpServer {
   const TcpServerConfig config_;
   PlcHandshake& plc_;
   const AddressFilter allow_, write_allow_;
-  const int listen_fd_, stop_fd_;
+  const UniqueFd listen_fd_, stop_fd_;
   const uint16_t port_;
   std::list<std::unique_ptr<Connection>> connections_;  // acceptor thread only
 
