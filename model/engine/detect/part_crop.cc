@@ -1,0 +1,69 @@
+#include "model/engine/detect/part_crop.h"
+
+#include <algorithm>
+#include <cstddef>
+
+#include <opencv2/imgproc.hpp>
+
+namespace dfgap::engine::detect {
+
+namespace {
+constexpr float kMean[3] = {0.485f, 0.456f, 0.406f};
+constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
+}  // namespace
+
+bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* box) {
+  int x0 = w, x1 = -1, y0 = h, y1 = -1;
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* row = mask + static_cast<size_t>(y) * static_cast<size_t>(w);
+    for (int x = 0; x < w; ++x) {
+      if (!row[x]) continue;
+      x0 = std::min(x0, x);
+      x1 = std::max(x1, x);
+      y0 = std::min(y0, y);
+      y1 = std::max(y1, y);
+    }
+  }
+  if (x1 < 0) return false;
+  const double side = std::max(crop_context * std::max(x1 - x0 + 1, y1 - y0 + 1), kMinCropSide);
+  *box = CropBox{(x0 + x1) / 2.0, (y0 + y1) / 2.0, side};
+  return true;
+}
+
+std::array<float, 4> crop_geometry(const CropBox& box, double fx, double fy, double cx, double cy) {
+  return {static_cast<float>((box.u - cx) / fx), static_cast<float>((box.v - cy) / fy),
+          static_cast<float>(box.side / fx), static_cast<float>(box.side / fy)};
+}
+
+// warp_matrix and _warp: crop pixel (a, b) samples the image at (s a + ou, s b + ov) through
+// cv::warpAffine with WARP_INVERSE_MAP, bilinear, constant 0 border; the cv::Mat headers wrap
+// the caller's memory, so OpenCV writes into it rather than allocating.
+void crop_part(const uint8_t* rgb, const uint8_t* mask, int h, int w, const CropBox& box, int size,
+               double outside_gain, uint8_t* scratch, float* out) {
+  const double s = box.side / size;
+  const double ou = box.u - box.side / 2.0 + s / 2.0;
+  const double ov = box.v - box.side / 2.0 + s / 2.0;
+  const cv::Matx23d m(s, 0.0, ou, 0.0, s, ov);
+  const cv::Mat src_rgb(h, w, CV_8UC3, const_cast<uint8_t*>(rgb));
+  const cv::Mat src_mask(h, w, CV_8UC1, const_cast<uint8_t*>(mask));
+  cv::Mat dst_rgb(size, size, CV_8UC3, scratch);
+  cv::Mat dst_mask(size, size, CV_8UC1, scratch + 3 * static_cast<size_t>(size) * static_cast<size_t>(size));
+  const int flags = cv::INTER_LINEAR | cv::WARP_INVERSE_MAP;
+  cv::warpAffine(src_rgb, dst_rgb, m, dst_rgb.size(), flags, cv::BORDER_CONSTANT, cv::Scalar());
+  cv::warpAffine(src_mask, dst_mask, m, dst_mask.size(), flags, cv::BORDER_CONSTANT, cv::Scalar());
+  // value = rgb / 255 * (g + (1 - g) m / 255) in float32, then (value - mean) / std
+  const auto base = static_cast<float>(outside_gain);
+  const auto keep = static_cast<float>(1.0 - outside_gain);
+  const size_t n = static_cast<size_t>(size) * static_cast<size_t>(size);
+  const uint8_t* warped = dst_rgb.data;
+  const uint8_t* soft = dst_mask.data;
+  for (size_t i = 0; i < n; ++i) {
+    const float gain = base + keep * (static_cast<float>(soft[i]) / 255.0f);
+    for (size_t ch = 0; ch < 3; ++ch) {
+      const float value = static_cast<float>(warped[3 * i + ch]) / 255.0f * gain;
+      out[3 * i + ch] = (value - kMean[ch]) / kStd[ch];
+    }
+  }
+}
+
+}  // namespace dfgap::engine::detect

@@ -1,0 +1,65 @@
+#include "model/engine/detect/paste_mask.h"
+
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "model/engine/detect/test_fixture.h"
+
+namespace dfgap::engine::detect {
+namespace {
+
+using testing::Fixture;
+
+// paste_masks_in_image then > 0.5, for 28 x 28 masks in a 48 x 64 image: boxes over the
+// corner, of zero width, larger than the image and sub-pixel among them.
+TEST(PasteMask, MatchesPasteMasksInImage) {
+  Fixture fx("paste");
+  const std::vector<float> masks = fx.f("masks"), binary = fx.f("binary");
+  const std::vector<Box> boxes = fx.boxes("boxes");
+  const int h = 48, w = 64;
+  std::vector<uint8_t> out(static_cast<size_t>(h * w));
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    paste_mask(&masks[i * 28 * 28], 28, boxes[i], h, w, 0.5f, out.data());
+    int inter = 0, uni = 0, differ = 0;
+    for (size_t p = 0; p < out.size(); ++p) {
+      const bool a = out[p] == kMaskInside, b = binary[i * out.size() + p] > 0.5f;
+      EXPECT_TRUE(out[p] == 0 || out[p] == kMaskInside);
+      inter += a && b;
+      uni += a || b;
+      differ += a != b;
+    }
+    const double iou = uni ? static_cast<double>(inter) / uni : 1.0;
+    EXPECT_GE(iou, 0.999) << "mask " << i;
+    EXPECT_EQ(differ, 0) << "mask " << i;  // the same float32 expressions: no pixel differs
+  }
+}
+
+TEST(PasteMask, BoxOutsideTheImageIsEmpty) {
+  const std::vector<float> mask(28 * 28, 1.0f);
+  std::vector<uint8_t> out(32 * 32, 7);
+  paste_mask(mask.data(), 28, Box{-40, -40, -20, -25}, 32, 32, 0.5f, out.data());
+  for (uint8_t v : out) ASSERT_EQ(v, 0);
+  paste_mask(mask.data(), 28, Box{40, 40, 60, 60}, 32, 32, 0.5f, out.data());
+  for (uint8_t v : out) ASSERT_EQ(v, 0);
+}
+
+TEST(PasteMask, FullMaskFillsItsBox) {
+  const std::vector<float> mask(28 * 28, 1.0f);
+  std::vector<uint8_t> out(32 * 32);
+  paste_mask(mask.data(), 28, Box{4, 6, 20, 14}, 32, 32, 0.5f, out.data());
+  EXPECT_EQ(out[10 * 32 + 12], kMaskInside);
+  EXPECT_EQ(out[2 * 32 + 2], 0);
+  EXPECT_EQ(out[10 * 32 + 25], 0);
+}
+
+TEST(PasteMask, BoxToView) {
+  const Box b = box_to_view(Box{10, 20, 30, 40}, 256, 480, 640);
+  EXPECT_FLOAT_EQ(b.x1, 25.0f);
+  EXPECT_FLOAT_EQ(b.y1, 37.5f);
+  EXPECT_FLOAT_EQ(b.x2, 75.0f);
+  EXPECT_FLOAT_EQ(b.y2, 75.0f);
+}
+
+}  // namespace
+}  // namespace dfgap::engine::detect
