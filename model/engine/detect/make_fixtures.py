@@ -19,7 +19,8 @@ sys.path.insert(0, os.path.join(ROOT, "model", "train"))
 from torchvision.models.detection import _utils as det_utils  # noqa: E402
 from torchvision.models.detection.anchor_utils import AnchorGenerator  # noqa: E402
 from torchvision.models.detection.image_list import ImageList  # noqa: E402
-from torchvision.models.detection.roi_heads import RoIHeads, paste_masks_in_image  # noqa: E402
+from torchvision.models.detection.mask_rcnn import MaskRCNNPredictor  # noqa: E402
+from torchvision.models.detection.roi_heads import RoIHeads, maskrcnn_inference, paste_masks_in_image  # noqa: E402
 from torchvision.models.detection.rpn import RegionProposalNetwork  # noqa: E402
 from torchvision.ops import MultiScaleRoIAlign, boxes as box_ops, roi_align  # noqa: E402
 
@@ -200,8 +201,23 @@ def paste():
     boxes[2] = torch.tensor([-10.0, -5.0, 90.0, 70.0])  # larger than the image
     boxes[3] = torch.tensor([30.5, 20.25, 31.0, 20.75])  # sub-pixel
     probs = paste_masks_in_image(masks, boxes, (h, w))[:, 0]
-    save("paste", masks=masks[:, 0], boxes=boxes, image=np.array([h, w], np.float32), pasted=probs,
+    save("paste", masks=masks[:, 0], boxes=boxes, image=np.array([h, w], np.float32),
          binary=(probs > 0.5).float())
+
+
+def mask_head():
+    g = torch.Generator().manual_seed(11)
+    torch.manual_seed(11)
+    pred = MaskRCNNPredictor(8, 6, 10)
+    x = torch.randn(2, 8, 7, 7, generator=g)  # smaller than the 14 x 14 RoIs: any size works
+    with torch.no_grad():
+        pred.conv5_mask.bias.normal_(generator=g)
+        y = pred.relu(pred.conv5_mask(x))
+    logits = torch.randn(2, 10, 14, 14, generator=g) * 3
+    labels = torch.tensor([1, 9])
+    probs = maskrcnn_inference(logits, [labels])[0][:, 0]
+    save("mask_head", x=x, weight=pred.conv5_mask.weight, bias=pred.conv5_mask.bias, y=y, logits=logits,
+         labels=labels.float(), probs=probs)
 
 
 def mixture_map():
@@ -281,7 +297,7 @@ def encodings():
 def main():
     torch.set_num_threads(1)
     os.makedirs(OUT, exist_ok=True)
-    for f in (anchors, box_coding, nms_cases, rpn_filter, detections, roi_align_cases, paste, mixture_map,
+    for f in (anchors, box_coding, nms_cases, rpn_filter, detections, roi_align_cases, paste, mask_head, mixture_map,
               part_crop, sampling, encodings):
         f()
 
