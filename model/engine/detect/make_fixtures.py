@@ -259,6 +259,12 @@ def part_crop():
         out[f"geometry{i}"] = box.geometry(K)
         out[f"crop{i}"] = net
     save("crop", **out)
+    g = torch.Generator().manual_seed(12)
+    geometry = torch.from_numpy(out["geometry0"])[None]
+    kp = torch.rand(1, 16, 2, generator=g)
+    trans = torch.randn(8, 3, generator=g) * 0.5
+    save("crop_geometry", geometry=geometry[0], keypoints=kp[0], plane=crop.crop_to_plane(kp, geometry)[0],
+         trans=trans, t=crop.lift_translation(trans, geometry.expand(8, 4), 4.0))
 
 
 def sampling():

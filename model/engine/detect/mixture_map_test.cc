@@ -26,7 +26,7 @@ TEST(MixtureMap, MatchesMixtureProbabilityModel) {
   std::vector<float> out(static_cast<size_t>(h * w * (k + 1)));
   mixture_density_map(fx.f("mu").data(), fx.f("sigma").data(), fx.f("rho").data(), k, pi.data(),
                       fx.f("bg_logit").data(), h, w, out.data());
-  // relative 1e-4: exp of z up to ~1e3 turns z's float32 rounding into ~1e-5 relative error
+  // relative 1e-4: exp(-z) turns the float32 rounding of a large z into a relative error
   testing::expect_near_all(out, testing::chw_to_hwc(fx.f("prob_map"), k + 1, h, w), 1e-4f, 1e-30f, "P");
 }
 

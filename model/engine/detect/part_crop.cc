@@ -30,11 +30,6 @@ bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* b
   return true;
 }
 
-std::array<float, 4> crop_geometry(const CropBox& box, double fx, double fy, double cx, double cy) {
-  return {static_cast<float>((box.u - cx) / fx), static_cast<float>((box.v - cy) / fy),
-          static_cast<float>(box.side / fx), static_cast<float>(box.side / fy)};
-}
-
 // warp_matrix and _warp: crop pixel (a, b) samples the image at (s a + ou, s b + ov) through
 // cv::warpAffine with WARP_INVERSE_MAP, bilinear, constant 0 border; the cv::Mat headers wrap
 // the caller's memory, so OpenCV writes into it rather than allocating.

@@ -1,27 +1,19 @@
 #pragma once
-// The part crop I_k the pose network sees and its geometry vector, crop.py's specification
-// (mask_box, crop_part, CropBox.geometry): the same OpenCV warp on the same inputs, so the
-// crops agree with the reference exactly up to float32 rounding of the normalisation.
-#include <array>
+// The part crop I_k the pose network sees, crop.py's specification (mask_box, crop_part): the
+// same OpenCV warp on the same inputs, so the crops agree with the reference exactly up to
+// float32 rounding of the normalisation.
 #include <cstdint>
+
+#include "model/engine/detect/crop_geometry.h"
 
 namespace dfgap::engine::detect {
 
 // crop.MIN_SIDE: the smallest crop side in pixels.
 inline constexpr double kMinCropSide = 8.0;
 
-// A square crop: centre (u, v) and side in pixels of the full image, in double as crop.py's
-// Python floats are.
-struct CropBox {
-  double u = 0, v = 0, side = 0;
-};
-
 // mask_box: the square crop around the nonzero pixels of an h x w mask; false when the mask is
 // empty (crop.py raises).
 bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* box);
-
-// CropBox.geometry: ((u - cx) / fx, (v - cy) / fy, side / fx, side / fy).
-std::array<float, 4> crop_geometry(const CropBox& box, double fx, double fy, double cx, double cy);
 
 // crop_part's steps 3-6: rgb (h, w, 3) uint8 and mask (h, w) uint8, 0 outside and 255 inside
 // (paste_mask's kMaskInside), to the network input (size, size, 3) NHWC float32, ImageNet-

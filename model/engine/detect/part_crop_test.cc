@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "model/engine/detect/crop_geometry.h"
 #include "model/engine/detect/paste_mask.h"
 #include "model/engine/detect/test_fixture.h"
 
