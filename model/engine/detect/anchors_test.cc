@@ -12,7 +12,7 @@ namespace {
 using testing::Fixture;
 
 // The edge config's AnchorGenerator on a 64 px image: 4 levels, 2 sizes x 3 ratios each.
-TEST(Anchors, MatchTorchvisionAnchorGenerator) {
+TEST(DetectAnchors, MatchTorchvisionAnchorGenerator) {
   Fixture fx("anchors");
   const std::vector<float> sizes = fx.f("sizes"), ratios = fx.f("ratios");
   const int image = static_cast<int>(fx.f("image_size")[0]);
@@ -29,7 +29,7 @@ TEST(Anchors, MatchTorchvisionAnchorGenerator) {
   testing::expect_near_all(testing::flatten(all), fx.f("anchors"), 0.0f, 0.0f, "anchors");
 }
 
-TEST(Anchors, RefuseTooSmallOutputs) {
+TEST(DetectAnchors, RefuseTooSmallOutputs) {
   const std::vector<float> sizes{16, 24}, ratios{0.5f, 1.0f, 2.0f};
   std::vector<Box> cell(5);
   EXPECT_EQ(cell_anchors(sizes, ratios, cell), 0);

@@ -13,7 +13,7 @@ using testing::Fixture;
 
 // BoxCoder.decode_single with the RPN's and the box head's weights (20 deltas past the
 // log(1000/16) cap), clip_boxes_to_image to 200 x 256 and remove_small_boxes(1e-2).
-TEST(BoxCoder, MatchesTorchvision) {
+TEST(DetectBoxCoder, MatchesTorchvision) {
   Fixture fx("box_coding");
   const std::vector<Box> ref = fx.boxes("ref");
   const std::vector<float> deltas = fx.f("deltas");
@@ -32,7 +32,7 @@ TEST(BoxCoder, MatchesTorchvision) {
   }
 }
 
-TEST(BoxCoder, ZeroWidthReferenceStaysZeroWidthAndIsSmall) {
+TEST(DetectBoxCoder, ZeroWidthReferenceStaysZeroWidthAndIsSmall) {
   const float delta[4] = {0.3f, -0.2f, 1.0f, 0.5f};
   const Box b = decode_box(Box{10, 10, 10, 20}, delta, kRpnBoxWeights);
   EXPECT_FLOAT_EQ(b.x1, 10.0f);

@@ -12,7 +12,7 @@ namespace {
 using testing::Fixture;
 
 // crop.crop_to_plane and crop.lift_translation for 16 keypoints and 8 translations of one crop.
-TEST(CropGeometry, MatchesCropPy) {
+TEST(DetectCropGeometry, MatchesCropPy) {
   Fixture fx("crop_geometry");
   const std::vector<float> gv = fx.f("geometry");
   const std::array<float, 4> g{gv[0], gv[1], gv[2], gv[3]};

@@ -13,7 +13,7 @@ namespace {
 using testing::Fixture;
 
 // rotation.gram_schmidt on 40 axis pairs, a zero y axis and a zero x axis among them.
-TEST(GramSchmidt, MatchesRotationPy) {
+TEST(DetectGramSchmidt, MatchesRotationPy) {
   Fixture fx("gram_schmidt");
   const std::vector<float> a1 = fx.f("a1"), a2 = fx.f("a2");
   std::vector<float> r(40 * 9);
@@ -21,7 +21,7 @@ TEST(GramSchmidt, MatchesRotationPy) {
   testing::expect_near_all(r, fx.f("R"), 1e-5f, 1e-5f, "R");
 }
 
-TEST(GramSchmidt, GivesARotation) {
+TEST(DetectGramSchmidt, GivesARotation) {
   const float a1[3] = {0.3f, -2.0f, 0.7f}, a2[3] = {1.0f, 0.4f, -0.2f};
   float r[9];
   gram_schmidt(a1, a2, r);

@@ -14,7 +14,7 @@ using testing::Fixture;
 // encoding.spherical_coordinates, rbf (the edge config's 16 centres over [0, 10], sigma 1) and
 // real_spherical_harmonics at 60 points, on and near the optical axis (the pole guard), at
 // the origin and at phi = pi among them.
-TEST(KeypointEncoding, MatchesEncodingPy) {
+TEST(DetectKeypointEncoding, MatchesEncodingPy) {
   Fixture fx("encoding");
   const std::vector<float> points = fx.f("points"), range = fx.f("rbf_range");
   const float sigma = fx.f("rbf_sigma")[0];
@@ -36,7 +36,7 @@ TEST(KeypointEncoding, MatchesEncodingPy) {
   testing::expect_near_all(sh, fx.f("sh"), 1e-5f, 1e-5f, "sh");
 }
 
-TEST(KeypointEncoding, CentersAreTorchLinspace) {
+TEST(DetectKeypointEncoding, CentersAreTorchLinspace) {
   std::vector<float> c(16);
   rbf_centers(0.0f, 10.0f, 16, c.data());
   EXPECT_EQ(c.front(), 0.0f);

@@ -13,7 +13,7 @@ using testing::Fixture;
 
 // MaskRCNNPredictor's conv5_mask + ReLU (8 -> 6 channels, 7 x 7 -> 14 x 14, 2 RoIs) and
 // maskrcnn_inference's label selection and sigmoid (10 classes, 14 x 14 masks).
-TEST(MaskHead, DeconvMatchesConvTranspose2d) {
+TEST(DetectMaskHead, DeconvMatchesConvTranspose2d) {
   Fixture fx("mask_head");
   const int n = 2, cin = 8, cout = 6, s = 7;
   std::vector<float> weight(static_cast<size_t>(cout * 4 * cin));
@@ -31,7 +31,7 @@ TEST(MaskHead, DeconvMatchesConvTranspose2d) {
   }
 }
 
-TEST(MaskHead, ProbabilitiesMatchMaskrcnnInference) {
+TEST(DetectMaskHead, ProbabilitiesMatchMaskrcnnInference) {
   Fixture fx("mask_head");
   const std::vector<float> logits = fx.f("logits"), probs = fx.f("probs");
   const std::vector<int32_t> labels = fx.ints("labels");

@@ -13,7 +13,7 @@ using testing::Fixture;
 
 // MixtureProbabilityModel.forward's expressions after its branches (K = 32 on a 16 x 12 map),
 // some mu arguments past the exp cap.
-TEST(MixtureMap, MatchesMixtureProbabilityModel) {
+TEST(DetectMixtureMap, MatchesMixtureProbabilityModel) {
   Fixture fx("mixture");
   const int k = 32, h = 16, w = 12;
   std::vector<float> mu(2 * k), sigma(2 * k), rho(k);
@@ -30,7 +30,7 @@ TEST(MixtureMap, MatchesMixtureProbabilityModel) {
   testing::expect_near_all(out, testing::chw_to_hwc(fx.f("prob_map"), k + 1, h, w), 1e-4f, 1e-30f, "P");
 }
 
-TEST(MixtureMap, CoordinateGridIntoItsChannels) {
+TEST(DetectMixtureMap, CoordinateGridIntoItsChannels) {
   Fixture fx("mixture");
   const int h = 16, w = 12, c = 5;
   std::vector<float> map(static_cast<size_t>(h * w * c), -1.0f);

@@ -41,7 +41,7 @@ std::vector<int32_t> run_batched(const std::vector<Box>& boxes, const std::vecto
 
 // torchvision.ops.nms and batched_nms on clustered boxes with distinct scores: 300 boxes take
 // batched_nms' coordinate-offset path, 1500 its per-group path.
-TEST(Nms, MatchesTorchvision) {
+TEST(DetectNms, MatchesTorchvision) {
   Fixture fx("nms");
   for (const std::string tag : {"trick", "vanilla"}) {
     const std::vector<Box> boxes = fx.boxes(tag + "_boxes");
@@ -55,18 +55,18 @@ TEST(Nms, MatchesTorchvision) {
 
 // Equal scores are visited by index (the stable sort of torchvision's kernel): of two
 // overlapping boxes of score 0.9 the lower index is kept.
-TEST(Nms, TiesKeepTheLowerIndexAsTorchvision) {
+TEST(DetectNms, TiesKeepTheLowerIndexAsTorchvision) {
   Fixture fx("nms");
   EXPECT_EQ(run_nms(fx.boxes("tie_boxes"), fx.f("tie_scores"), 0.5, 6), fx.ints("tie_keep"));
 }
 
 // IoU exactly 0.5 at threshold 0.5 does not suppress (strictly greater does).
-TEST(Nms, IouAtTheThresholdKeeps) {
+TEST(DetectNms, IouAtTheThresholdKeeps) {
   Fixture fx("nms");
   EXPECT_EQ(run_nms(fx.boxes("edge_boxes"), fx.f("edge_scores"), 0.5, 3), fx.ints("edge_keep"));
 }
 
-TEST(Nms, CapacityKeepsTheHighestScoringPrefix) {
+TEST(DetectNms, CapacityKeepsTheHighestScoringPrefix) {
   Fixture fx("nms");
   const std::vector<Box> boxes = fx.boxes("trick_boxes");
   const std::vector<float> scores = fx.f("trick_scores");
@@ -74,7 +74,7 @@ TEST(Nms, CapacityKeepsTheHighestScoringPrefix) {
   EXPECT_EQ(run_nms(boxes, scores, 0.5, 10), std::vector<int32_t>(full.begin(), full.begin() + 10));
 }
 
-TEST(Nms, EmptyInputAndShortScratch) {
+TEST(DetectNms, EmptyInputAndShortScratch) {
   Buffers b(4);
   EXPECT_EQ(nms({}, {}, 0.5, b.scratch(), b.keep), 0);
   EXPECT_EQ(batched_nms({}, {}, {}, 0.5, b.scratch(), b.keep), 0);
@@ -85,13 +85,13 @@ TEST(Nms, EmptyInputAndShortScratch) {
   EXPECT_EQ(batched_nms(boxes, scores, groups, 0.5, b.scratch(), b.keep), -1);
 }
 
-TEST(Nms, GroupsDoNotSuppressEachOther) {
+TEST(DetectNms, GroupsDoNotSuppressEachOther) {
   const std::vector<Box> boxes{{0, 0, 10, 10}, {0, 0, 10, 10}, {0, 0, 10, 10}};
   const std::vector<float> scores{0.5f, 0.9f, 0.7f};
   EXPECT_EQ(run_batched(boxes, scores, {0, 1, 0}, 0.5), (std::vector<int32_t>{1, 2}));
 }
 
-TEST(TopK, DescendingWithTiesByIndex) {
+TEST(DetectTopK, DescendingWithTiesByIndex) {
   const std::vector<float> scores{0.3f, 0.9f, 0.9f, 0.1f, 0.9f, 0.5f};
   std::vector<int32_t> index(scores.size());
   ASSERT_EQ(top_k(scores, 4, index), 4);

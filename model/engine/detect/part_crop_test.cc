@@ -15,7 +15,7 @@ using testing::Fixture;
 
 // crop.mask_box / crop_part / CropBox.geometry (edge config: context 1.3, gain 0.3) on a
 // 40 x 56 view, size 24: an ellipse, a corner part whose crop leaves the image, one pixel.
-TEST(PartCrop, MatchesCropPy) {
+TEST(DetectPartCrop, MatchesCropPy) {
   Fixture fx("crop");
   const int h = 40, w = 56, size = 24;
   const std::vector<uint8_t> rgb = fx.u8("rgb"), masks = fx.u8("masks");
@@ -39,7 +39,7 @@ TEST(PartCrop, MatchesCropPy) {
   }
 }
 
-TEST(PartCrop, EmptyMaskHasNoBox) {
+TEST(DetectPartCrop, EmptyMaskHasNoBox) {
   const std::vector<uint8_t> mask(8 * 8, 0);
   CropBox box;
   EXPECT_FALSE(mask_box(mask.data(), 8, 8, 1.3, &box));

@@ -13,7 +13,7 @@ using testing::Fixture;
 
 // paste_masks_in_image then > 0.5, for 28 x 28 masks in a 48 x 64 image: boxes over the
 // corner, of zero width, larger than the image and sub-pixel among them.
-TEST(PasteMask, MatchesPasteMasksInImage) {
+TEST(DetectPasteMask, MatchesPasteMasksInImage) {
   Fixture fx("paste");
   const std::vector<float> masks = fx.f("masks"), binary = fx.f("binary");
   const std::vector<Box> boxes = fx.boxes("boxes");
@@ -35,7 +35,7 @@ TEST(PasteMask, MatchesPasteMasksInImage) {
   }
 }
 
-TEST(PasteMask, BoxOutsideTheImageIsEmpty) {
+TEST(DetectPasteMask, BoxOutsideTheImageIsEmpty) {
   const std::vector<float> mask(28 * 28, 1.0f);
   std::vector<uint8_t> out(32 * 32, 7);
   paste_mask(mask.data(), 28, Box{-40, -40, -20, -25}, 32, 32, 0.5f, out.data());
@@ -44,7 +44,7 @@ TEST(PasteMask, BoxOutsideTheImageIsEmpty) {
   for (uint8_t v : out) ASSERT_EQ(v, 0);
 }
 
-TEST(PasteMask, FullMaskFillsItsBox) {
+TEST(DetectPasteMask, FullMaskFillsItsBox) {
   const std::vector<float> mask(28 * 28, 1.0f);
   std::vector<uint8_t> out(32 * 32);
   paste_mask(mask.data(), 28, Box{4, 6, 20, 14}, 32, 32, 0.5f, out.data());
@@ -53,7 +53,7 @@ TEST(PasteMask, FullMaskFillsItsBox) {
   EXPECT_EQ(out[10 * 32 + 25], 0);
 }
 
-TEST(PasteMask, BoxToView) {
+TEST(DetectPasteMask, BoxToView) {
   const Box b = box_to_view(Box{10, 20, 30, 40}, 256, 480, 640);
   EXPECT_FLOAT_EQ(b.x1, 25.0f);
   EXPECT_FLOAT_EQ(b.y1, 37.5f);

@@ -28,13 +28,20 @@ struct RpnConfig {
   float score_threshold = 0.0f;
 };
 
-struct RpnScratch {
-  std::span<int32_t> index;  // the largest level's anchor count
-  std::span<Box> boxes;      // candidates: sum over levels of min(pre_nms_top_n, anchors)
+// Boxes that passed the filters, with their scores and groups (levels or classes), before NMS.
+struct Candidates {
+  std::span<Box> boxes;
   std::span<float> scores;
-  std::span<int32_t> levels;
+  std::span<int32_t> groups;
   std::span<int32_t> keep;
   NmsScratch nms;
+
+  static Candidates carve(ScratchCarver& c, size_t n);
+};
+
+struct RpnScratch {
+  std::span<int32_t> index;  // the largest level's anchor count
+  Candidates candidates;     // sum over levels of min(pre_nms_top_n, anchors)
 
   static RpnScratch carve(ScratchCarver& c, int max_level_anchors, int max_candidates);
 };
@@ -56,11 +63,7 @@ struct DetectionConfig {
 
 struct DetectionScratch {
   std::span<float> probs;  // num_classes
-  std::span<Box> boxes;    // candidates: max proposals * (num_classes - 1)
-  std::span<float> scores;
-  std::span<int32_t> labels;
-  std::span<int32_t> keep;
-  NmsScratch nms;
+  Candidates candidates;   // max proposals * (num_classes - 1)
 
   static DetectionScratch carve(ScratchCarver& c, int max_proposals, int num_classes);
 };

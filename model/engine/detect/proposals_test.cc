@@ -66,7 +66,7 @@ RpnRun run_rpn(const std::vector<float>& logits, const std::vector<float>& delta
 // RegionProposalNetwork.filter_proposals on 2040 anchors with random logits and deltas, at
 // pre/post-NMS top-n 200/60 and the edge config's 500/200 (more anchors than p2's top-n: the
 // capacity limit crossed; 1000+ candidates: batched_nms' per-level path).
-TEST(RpnProposals, MatchFilterProposals) {
+TEST(DetectRpnProposals, MatchFilterProposals) {
   Fixture fx("rpn_filter");
   const std::vector<float> logits = fx.f("logits"), deltas = fx.f("deltas");
   for (const auto& [pre, post] : {std::pair{200, 60}, std::pair{500, 200}}) {
@@ -80,7 +80,7 @@ TEST(RpnProposals, MatchFilterProposals) {
   }
 }
 
-TEST(RpnProposals, OutputCapacityAndThresholds) {
+TEST(DetectRpnProposals, OutputCapacityAndThresholds) {
   Fixture fx("rpn_filter");
   const std::vector<float> logits = fx.f("logits"), deltas = fx.f("deltas");
   RpnConfig cfg;
@@ -120,7 +120,7 @@ Detections run_detections(const Fixture& fx, const std::string& tag, const std::
 
 // RoIHeads.postprocess_detections as seg_net.py configures it, with 40 and 200 proposals
 // (both over the 48-detection cap).
-TEST(Detections, MatchPostprocessDetections) {
+TEST(DetectDetections, MatchPostprocessDetections) {
   Fixture fx("detections");
   for (const std::string tag : {"few", "many"}) {
     const Detections d = run_detections(fx, tag, fx.f(tag + "_regression"));
@@ -130,13 +130,13 @@ TEST(Detections, MatchPostprocessDetections) {
   }
 }
 
-TEST(Detections, AllScoresBelowThresholdGiveNone) {
+TEST(DetectDetections, AllScoresBelowThresholdGiveNone) {
   Fixture fx("detections");
   EXPECT_EQ(fx.f("none_count")[0], 0.0f);
   EXPECT_EQ(run_detections(fx, "none", std::vector<float>(5 * 40, 0.0f)).count, 0);
 }
 
-TEST(Detections, ShortScratchIsRefused) {
+TEST(DetectDetections, ShortScratchIsRefused) {
   const DetectionConfig cfg;
   ScratchCarver counter;
   DetectionScratch::carve(counter, 2, cfg.num_classes);
@@ -153,7 +153,7 @@ TEST(Detections, ShortScratchIsRefused) {
   EXPECT_EQ(postprocess_detections({}, {}, {}, cfg, 64, 64, scratch, boxes, scores, labels), 0);
 }
 
-TEST(Scratch, CountingCarverSizesTheBlock) {
+TEST(DetectScratch, CountingCarverSizesTheBlock) {
   ScratchCarver counter;
   EXPECT_TRUE(counter.take<float>(3).empty());
   counter.take<double>(1);

@@ -26,7 +26,7 @@ std::vector<float> rois_to_nhwc(const std::vector<float>& nchw, int n, int c, in
 
 // torchvision.ops.roi_align(aligned=False) at scale 1/4, sampling ratio 2 and adaptive (-1),
 // over boxes inside, across, wholly outside and past the far edge of the map, one of zero width.
-TEST(RoiAlign, MatchesTorchvision) {
+TEST(DetectRoiAlign, MatchesTorchvision) {
   Fixture fx("roi_align");
   const std::vector<float> feature = testing::chw_to_hwc(fx.f("feature"), 5, 12, 16);
   const std::vector<Box> boxes = fx.boxes("boxes");
@@ -41,7 +41,7 @@ TEST(RoiAlign, MatchesTorchvision) {
 }
 
 // MultiScaleRoIAlign(["p2", "p3", "p4"], 7, 2) as seg_net.py composes it, on a 64 px image.
-TEST(RoiAlign, MultiScaleMatchesMultiScaleRoIAlign) {
+TEST(DetectRoiAlign, MultiScaleMatchesMultiScaleRoIAlign) {
   Fixture fx("roi_align");
   const std::vector<Box> boxes = fx.boxes("multi_boxes");
   std::vector<std::vector<float>> maps;
@@ -62,7 +62,7 @@ TEST(RoiAlign, MultiScaleMatchesMultiScaleRoIAlign) {
 }
 
 // LevelMapper at the box sides where the level changes (56, 112, 224 px and past 448).
-TEST(RoiAlign, LevelMapperBoundaries) {
+TEST(DetectRoiAlign, LevelMapperBoundaries) {
   Fixture fx("roi_align");
   std::vector<int32_t> got;
   for (const Box& b : fx.boxes("level_boxes")) got.push_back(roi_level(b, 2, 4));
