@@ -13,3 +13,8 @@ dfgap_test(engine_detect_test
   paste_mask_test.cc mixture_map_test.cc part_crop_test.cc crop_geometry_test.cc keypoint_sample_test.cc
   keypoint_encoding_test.cc gram_schmidt_test.cc mask_head_test.cc)
 target_link_libraries(engine_detect_test PRIVATE dfgap_detect dfgap_dataset)
+
+# The committed fixtures are what make_fixtures.py writes with the installed torch/torchvision.
+add_test(NAME python_detect_fixtures
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_fixtures.py --check)
+set_tests_properties(python_detect_fixtures PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")

@@ -1,11 +1,15 @@
 """Writes the fixtures of the detect/ kernels' tests: inputs and the outputs of the real torch /
 torchvision / reference-model functions the kernels reproduce, one .npz per kernel under
 tests/fixtures/engine/detect/. Run with Debian's Python: /usr/bin/python3 make_fixtures.py.
-Feature maps are stored NCHW as torch has them; the C++ tests convert to NHWC."""
+Feature maps are stored NCHW as torch has them; the C++ tests convert to NHWC.
 
-import math
+--check writes them to a temporary folder instead and fails unless they equal the committed
+ones array for array (ctest python_detect_fixtures), so the fixtures cannot drift from the
+script or from the installed torch / torchvision."""
+
 import os
 import sys
+import tempfile
 from collections import OrderedDict
 
 import numpy as np
@@ -27,7 +31,8 @@ from torchvision.ops import MultiScaleRoIAlign, boxes as box_ops, roi_align  # n
 from dfgap import crop, encoding, losses, mixture, rotation  # noqa: E402
 from dfgap.config import preset  # noqa: E402
 
-OUT = os.path.join(ROOT, "tests", "fixtures", "engine", "detect")
+FIXTURES = os.path.join(ROOT, "tests", "fixtures", "engine", "detect")
+OUT = FIXTURES
 SEG = preset("edge")["seg"]
 
 
@@ -300,13 +305,42 @@ def encodings():
     save("gram_schmidt", a1=a1, a2=a2, R=rotation.gram_schmidt(a1, a2))
 
 
+def check(fresh_dir):
+    problems = []
+    names = sorted(n for n in os.listdir(fresh_dir) if n.endswith(".npz"))
+    committed = sorted(n for n in os.listdir(FIXTURES) if n.endswith(".npz"))
+    if names != committed:
+        problems.append(f"files differ: written {names}, committed {committed}")
+    for name in set(names) & set(committed):
+        a, b = np.load(os.path.join(fresh_dir, name)), np.load(os.path.join(FIXTURES, name))
+        if sorted(a.files) != sorted(b.files):
+            problems.append(f"{name}: arrays {sorted(a.files)} vs {sorted(b.files)}")
+            continue
+        for key in a.files:
+            if a[key].dtype != b[key].dtype or not np.array_equal(a[key], b[key]):
+                problems.append(f"{name}: {key} differs")
+    for p in problems:
+        print("stale fixture:", p)
+    return 1 if problems else 0
+
+
 def main():
+    global OUT
     torch.set_num_threads(1)
+    tmp = None
+    if "--check" in sys.argv[1:]:
+        tmp = tempfile.TemporaryDirectory()
+        OUT = tmp.name
     os.makedirs(OUT, exist_ok=True)
     for f in (anchors, box_coding, nms_cases, rpn_filter, detections, roi_align_cases, paste, mask_head, mixture_map,
               part_crop, sampling, encodings):
         f()
+    if tmp is not None:
+        rc = check(tmp.name)
+        tmp.cleanup()
+        return rc
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
