@@ -111,20 +111,23 @@ def nms_cases():
 
 
 def rpn_filter():
-    # the RPN's proposal selection of the edge config on a 64 px image, fed decoded proposals
+    # the RPN's proposal selection of the edge config on a 128 px image, fed decoded proposals
     # from random deltas and logits so the pre-NMS top-n, clipping, NMS per level and post-NMS
-    # top-n all act; pre/post-NMS top-n scaled down so that capacity limits are crossed
+    # top-n all act: at 200/60 about 600 candidates reach batched_nms (its coordinate-offset
+    # path), at the config's 500/200 about 1400 (its per-level path). The deltas are rounded
+    # to 1/64 so that they compress.
     g = torch.Generator().manual_seed(3)
-    size = 64
+    size = 128
     gen = AnchorGenerator(tuple(tuple(s) for s in SEG["anchor_sizes"]), ((0.5, 1.0, 2.0),) * 4)
     images = ImageList(torch.zeros(1, 3, size, size), [(size, size)])
     feats = [torch.zeros(1, 1, size // s, size // s) for s in (4, 8, 16, 32)]
     anchors = gen(images, feats)[0]
     counts = [f.shape[-1] ** 2 * 6 for f in feats]
     n = anchors.shape[0]
-    logits = torch.randn(n, generator=g) * 3
-    deltas = torch.randn(n, 4, generator=g) * 0.5
-    out = {"logits": logits, "deltas": deltas, "counts": np.array(counts, np.float32)}
+    logits = torch.randn(n, generator=g) * 3  # not rounded: ties would make topk's order matter
+    deltas = torch.round(torch.randn(n, 4, generator=g) * 0.5 * 64) / 64
+    out = {"logits": logits, "deltas": deltas, "counts": np.array(counts, np.float32),
+           "image_size": np.array([size], np.float32)}
     for pre, post in ((200, 60), (SEG["rpn_pre_nms_test"], SEG["rpn_post_nms_test"])):
         rpn = RegionProposalNetwork(gen, None, 0.7, 0.3, 256, 0.5, {"training": pre, "testing": pre},
                                     {"training": post, "testing": post}, 0.7)
@@ -144,7 +147,9 @@ def detections():
     out = {}
     for tag, n in (("few", 40), ("many", 200)):
         proposals = random_boxes(g, n, 0.0, 220.0, 4.0, 60.0)
-        logits = torch.randn(n, 10, generator=g) * 2
+        # "many": flat logits, so nearly all 1800 class boxes pass 0.05 and batched_nms takes
+        # its per-class path (over 1000 boxes); "few" its coordinate-offset path
+        logits = torch.randn(n, 10, generator=g) * (2.0 if tag == "few" else 0.3)
         regression = torch.randn(n, 40, generator=g)
         boxes, scores, labels = heads.postprocess_detections(logits, regression, [proposals], [(256, 256)])
         out.update({tag + "_proposals": proposals, tag + "_logits": logits, tag + "_regression": regression,

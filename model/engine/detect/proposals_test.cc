@@ -15,17 +15,17 @@ using testing::Fixture;
 
 std::vector<std::byte> block_for(size_t bytes) { return std::vector<std::byte>(bytes); }
 
-// The edge config's anchors on a 64 px image (checked against torchvision in anchors_test).
-std::vector<Box> edge_anchors(std::vector<int>* counts) {
+// The edge config's anchors on a square image (checked against torchvision in anchors_test).
+std::vector<Box> edge_anchors(int image, std::vector<int>* counts) {
   const float sizes[4][2] = {{16, 24}, {32, 48}, {64, 96}, {128, 192}};
   const float ratios[3] = {0.5f, 1.0f, 2.0f};
   std::vector<Box> all;
   for (int level = 0; level < 4; ++level) {
     Box cell[6];
     EXPECT_EQ(cell_anchors(sizes[level], ratios, cell), 6);
-    const int grid = 64 >> (level + 2);
+    const int grid = image >> (level + 2);
     std::vector<Box> a(static_cast<size_t>(grid * grid) * 6);
-    EXPECT_GT(grid_anchors(cell, grid, grid, 64 / grid, 64 / grid, a), 0);
+    EXPECT_GT(grid_anchors(cell, grid, grid, image / grid, image / grid, a), 0);
     counts->push_back(static_cast<int>(a.size()));
     all.insert(all.end(), a.begin(), a.end());
   }
@@ -37,10 +37,11 @@ struct RpnRun {
   std::vector<float> scores;
 };
 
-RpnRun run_rpn(const std::vector<float>& logits, const std::vector<float>& deltas, const RpnConfig& cfg,
-               size_t capacity) {
+RpnRun run_rpn(const Fixture& fx, const RpnConfig& cfg, size_t capacity) {
+  const std::vector<float> logits = fx.f("logits"), deltas = fx.f("deltas");
+  const int image = static_cast<int>(fx.f("image_size")[0]);
   std::vector<int> counts;
-  const std::vector<Box> anchors = edge_anchors(&counts);
+  const std::vector<Box> anchors = edge_anchors(image, &counts);
   std::vector<RpnLevel> levels;
   size_t start = 0, candidates = 0;
   for (int c : counts) {
@@ -56,24 +57,24 @@ RpnRun run_rpn(const std::vector<float>& logits, const std::vector<float>& delta
   const RpnScratch scratch = RpnScratch::carve(carver, counts.front(), static_cast<int>(candidates));
   EXPECT_TRUE(carver.ok());
   RpnRun r{std::vector<Box>(capacity), std::vector<float>(capacity)};
-  const int n = rpn_proposals(levels, cfg, 64, 64, scratch, r.boxes, r.scores);
+  const auto side = static_cast<float>(image);
+  const int n = rpn_proposals(levels, cfg, side, side, scratch, r.boxes, r.scores);
   EXPECT_GE(n, 0);
   r.boxes.resize(static_cast<size_t>(std::max(n, 0)));
   r.scores.resize(r.boxes.size());
   return r;
 }
 
-// RegionProposalNetwork.filter_proposals on 2040 anchors with random logits and deltas, at
-// pre/post-NMS top-n 200/60 and the edge config's 500/200 (more anchors than p2's top-n: the
-// capacity limit crossed; 1000+ candidates: batched_nms' per-level path).
+// RegionProposalNetwork.filter_proposals on the 8160 anchors of a 128 px image with random
+// logits and deltas, at pre/post-NMS top-n 200/60 (about 600 candidates: batched_nms'
+// coordinate-offset path) and the edge config's 500/200 (about 1400: its per-level path).
 TEST(DetectRpnProposals, MatchFilterProposals) {
   Fixture fx("rpn_filter");
-  const std::vector<float> logits = fx.f("logits"), deltas = fx.f("deltas");
   for (const auto& [pre, post] : {std::pair{200, 60}, std::pair{500, 200}}) {
     RpnConfig cfg;
     cfg.pre_nms_top_n = pre;
     cfg.post_nms_top_n = post;
-    const RpnRun r = run_rpn(logits, deltas, cfg, static_cast<size_t>(post));
+    const RpnRun r = run_rpn(fx, cfg, static_cast<size_t>(post));
     const std::string tag = std::to_string(pre) + "_" + std::to_string(post);
     testing::expect_near_all(testing::flatten(r.boxes), fx.f("boxes_" + tag), 1e-4f, 1e-4f, tag);
     testing::expect_near_all(r.scores, fx.f("scores_" + tag), 1e-5f, 0.0f, tag);
@@ -82,15 +83,14 @@ TEST(DetectRpnProposals, MatchFilterProposals) {
 
 TEST(DetectRpnProposals, OutputCapacityAndThresholds) {
   Fixture fx("rpn_filter");
-  const std::vector<float> logits = fx.f("logits"), deltas = fx.f("deltas");
   RpnConfig cfg;
   cfg.pre_nms_top_n = 200;
   cfg.post_nms_top_n = 60;
-  const RpnRun few = run_rpn(logits, deltas, cfg, 7);  // outputs smaller than post_nms_top_n
+  const RpnRun few = run_rpn(fx, cfg, 7);  // outputs smaller than post_nms_top_n
   const std::vector<float> want = fx.f("boxes_200_60");
   testing::expect_near_all(testing::flatten(few.boxes), {want.begin(), want.begin() + 28}, 1e-4f, 1e-4f, "prefix");
   cfg.score_threshold = 1.5f;  // no probability reaches it
-  EXPECT_TRUE(run_rpn(logits, deltas, cfg, 60).boxes.empty());
+  EXPECT_TRUE(run_rpn(fx, cfg, 60).boxes.empty());
 }
 
 struct Detections {
