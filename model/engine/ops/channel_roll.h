@@ -1,0 +1,16 @@
+#pragma once
+// Rolling-UNet's channel_roll (model/train/dfgap/rolling_unet.py) on NHWC: channel c is rolled
+// circularly by sign * c along H or W, out[.., i, .., c] = x[.., (i - sign * c) mod n, .., c]
+// with a non-negative modulo (torch's %). A pure gather: reference only, no XNNPACK operator does
+// a per-channel shift; the graph may fuse it into the following linear's input indexing.
+#include "common/result.h"
+#include "model/engine/tensor.h"
+
+namespace dfgap::engine::ops {
+
+enum class RollAxis { kH, kW };
+
+// input and output [N, H, W, C], distinct views.
+Status channel_roll_ref(const Tensor& input, RollAxis axis, int sign, const Tensor& output);
+
+}  // namespace dfgap::engine::ops

@@ -1,0 +1,65 @@
+#include "model/engine/ops/normalization.h"
+
+#include <gtest/gtest.h>
+
+#include "model/engine/ops/conv2d.h"
+#include "model/engine/ops/test_util.h"
+
+namespace dfgap::engine::ops {
+namespace {
+
+using testing::Owned;
+
+TEST(LayerNormRef, MatchesTorchAtBothEpsilons) {
+  const auto& f = testing::TorchFixtures::get();
+  for (const char* key : {"layernorm_1e-06", "layernorm_0.001"}) {
+    const std::string k = key;
+    Owned<float> x = f.tensor(k + "/x"), g = f.tensor(k + "/gamma"), b = f.tensor(k + "/beta");
+    Owned<float> want = f.tensor(k + "/y"), y(want.t.shape);
+    const float eps = k == "layernorm_1e-06" ? 1e-6f : 1e-3f;
+    ASSERT_TRUE(layernorm_ref(x.t, g.t, b.t, eps, y.t).ok());
+    EXPECT_TRUE(testing::all_close(y.data, want.data, 1e-5, 1e-5)) << key;
+  }
+}
+
+struct ConvBn {
+  Owned<float> x, w, b, mean, var, gamma, beta, want;
+  ConvBn()
+      : x(get("x")), w(get("w")), b(get("b")), mean(get("running_mean")), var(get("running_var")),
+        gamma(get("weight")), beta(get("bias")), want(get("y")) {}
+  static Owned<float> get(const std::string& k) { return testing::TorchFixtures::get().tensor("conv_bn/" + k); }
+  BatchNormParams bn() const { return {&mean.t, &var.t, &gamma.t, &beta.t, 1e-5f}; }
+};
+
+Conv2dParams same3x3() {
+  Conv2dParams p;
+  p.pad_top = p.pad_bottom = p.pad_left = p.pad_right = 1;
+  return p;
+}
+
+TEST(BatchNormRef, AfterConvMatchesTorchEval) {
+  ConvBn c;
+  Owned<float> conv(c.want.t.shape), y(c.want.t.shape);
+  ASSERT_TRUE(conv2d_ref(same3x3(), c.x.t, c.w.t, &c.b.t, conv.t).ok());
+  ASSERT_TRUE(batchnorm_ref(c.bn(), conv.t, y.t).ok());
+  EXPECT_TRUE(testing::all_close(y.data, c.want.data, 1e-5, 1e-5));
+}
+
+TEST(BatchNormRef, FoldedIntoConvMatchesConvThenBn) {
+  ConvBn c;
+  ASSERT_TRUE(fold_batchnorm(c.bn(), c.w.t, c.b.t).ok());
+  Owned<float> y(c.want.t.shape);
+  ASSERT_TRUE(conv2d_ref(same3x3(), c.x.t, c.w.t, &c.b.t, y.t).ok());
+  EXPECT_TRUE(testing::all_close(y.data, c.want.data, 1e-5, 1e-5));
+}
+
+TEST(BatchNormRef, FoldRefusesAMismatchedBias) {
+  ConvBn c;
+  Owned<float> short_bias(Shape{5});
+  Status s = fold_batchnorm(c.bn(), c.w.t, short_bias.t);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("fold_batchnorm bias"), std::string::npos) << s.error().message;
+}
+
+}  // namespace
+}  // namespace dfgap::engine::ops

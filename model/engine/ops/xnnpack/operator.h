@@ -1,0 +1,41 @@
+#pragma once
+// An engine step backed by XNNPACK: one or two xnn operators created and set up once at init
+// with the fixed arena addresses of their input and output, then run every frame on the pool
+// they were set up for (setup splits the work by that pool's thread count). Owns its operators
+// (deleted with it); borrows the pool, which must outlive it.
+#include <array>
+#include <memory>
+#include <string>
+
+#include <xnnpack.h>
+
+#include "common/result.h"
+#include "model/engine/ops/xnnpack/thread_pool.h"
+
+namespace dfgap::engine::ops::xnn {
+
+// "xnn_create_convolution2d_nhwc_f32: invalid_parameter" when s is not success.
+Status check_status(xnn_status s, const char* call);
+
+class Operator {
+ public:
+  struct Delete {
+    void operator()(xnn_operator_t op) const { xnn_delete_operator(op); }
+  };
+  using Handle = std::unique_ptr<xnn_operator, Delete>;
+
+  Operator(const ThreadPool& pool, Handle first, Handle second = nullptr)
+      : pool_(&pool), ops_{std::move(first), std::move(second)} {}
+
+  // The per-frame call: no allocation, no throw; an error only if XNNPACK refuses to run.
+  Status run() const;
+
+ private:
+  const ThreadPool* pool_;
+  std::array<Handle, 2> ops_;
+};
+
+// Wraps the out-parameter of an xnn_create_* call: create(&raw) then adopt.
+Result<Operator::Handle> adopt(xnn_status s, xnn_operator_t raw, const char* call);
+
+}  // namespace dfgap::engine::ops::xnn
