@@ -21,18 +21,28 @@ constexpr DType dtype_of() {
   else return DType::kI32;
 }
 
+// XNNPACK reads (never writes) up to XNN_EXTRA_BYTES past the end of its inputs; the arena pads
+// for it, and so does Owned, by capacity beyond the vector's size.
+inline constexpr size_t kReadPadBytes = 16;
+
 // A tensor view plus the vector that holds its bytes (the arena's role in tests). Copying keeps
-// the view pointing at the copy's own storage.
+// the view pointing at the copy's own storage. Assigning `data` a same-size list keeps storage.
 template <class T>
 struct Owned {
   std::vector<T> data;
   Tensor t;
-  explicit Owned(const Shape& s, T fill = T{}) : data(static_cast<size_t>(s.elements()), fill) {
+  explicit Owned(const Shape& s, T fill = T{}) {
+    data.reserve(static_cast<size_t>(s.elements()) + kReadPadBytes / sizeof(T));
+    data.assign(static_cast<size_t>(s.elements()), fill);
     t.dtype = dtype_of<T>();
     t.shape = s;
     t.data = data.data();
   }
-  Owned(const Owned& o) : data(o.data), t(o.t) { t.data = data.data(); }
+  Owned(const Owned& o) : t(o.t) {
+    data.reserve(o.data.size() + kReadPadBytes / sizeof(T));
+    data.assign(o.data.begin(), o.data.end());
+    t.data = data.data();
+  }
   Owned& operator=(const Owned&) = delete;
   T* p() { return data.data(); }
 };

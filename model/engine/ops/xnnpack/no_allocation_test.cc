@@ -18,6 +18,7 @@
 #include "model/engine/ops/test_util.h"
 #include "model/engine/ops/xnnpack/activation.h"
 #include "model/engine/ops/xnnpack/conv2d.h"
+#include "model/engine/ops/xnnpack/convert.h"
 #include "model/engine/ops/xnnpack/elementwise.h"
 #include "model/engine/ops/xnnpack/linear.h"
 #include "model/engine/ops/xnnpack/pool.h"
@@ -143,6 +144,8 @@ TEST_F(NoAllocation, HundredRunsOfEveryOperatorAllocateNothing) {
     ops.push_back(max_pool2d_f32(*pool, {2, 2}, x.t, pooled.t));
     ops.push_back(avg_pool2d_f32(*pool, {2, 2}, x.t, pooled.t));
     ops.push_back(resize_bilinear2x_f32(*pool, x.t, up.t));
+    ops.push_back(quantize_f32(*pool, x.t, q.x.t));
+    ops.push_back(dequantize_f32(*pool, q.y.t, y.t));
     for (size_t i = 0; i < ops.size(); ++i) {
       ASSERT_TRUE(ops[i].ok()) << i << ": " << ops[i].error().message;
       ASSERT_TRUE(ops[i]->run().ok());  // warm-up, outside the count

@@ -14,6 +14,10 @@
 
 namespace dfgap::engine::ops::xnn {
 
+// XNNPACK's kernels may read (never write) this many bytes past the end of any input view: the
+// arena must leave them readable after every tensor an XNNPACK operator reads.
+inline constexpr size_t kReadPadBytes = XNN_EXTRA_BYTES;
+
 // "xnn_create_convolution2d_nhwc_f32: invalid_parameter" when s is not success.
 Status check_status(xnn_status s, const char* call);
 
