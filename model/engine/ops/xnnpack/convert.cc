@@ -14,14 +14,11 @@ Result<Operator> quantize_f32(const ThreadPool& pool, const Tensor& input, const
   xnn_operator_t raw = nullptr;
   const xnn_status cs = xnn_create_convert_nc_f32_qs8(c, c, c, output.quant.scale,
                                                       static_cast<int8_t>(output.quant.zero_point), -128, 127, 0, &raw);
-  Result<Operator::Handle> op = adopt(cs, raw, "xnn_create_convert_nc_f32_qs8");
-  if (!op) return op.error();
-  if (Status s = check_status(xnn_setup_convert_nc_f32_qs8(op->get(), rows_of(input), input.as<const float>(),
-                                                           output.as<int8_t>(), pool.get()),
-                              "xnn_setup_convert_nc_f32_qs8");
-      !s)
-    return s.error();
-  return Operator(pool, std::move(*op));
+  return set_up_operator(pool, cs, raw, "xnn_create_convert_nc_f32_qs8", "xnn_setup_convert_nc_f32_qs8",
+                         [&](xnn_operator_t op) {
+                           return xnn_setup_convert_nc_f32_qs8(op, rows_of(input), input.as<const float>(),
+                                                               output.as<int8_t>(), pool.get());
+                         });
 }
 
 Result<Operator> dequantize_f32(const ThreadPool& pool, const Tensor& input, const Tensor& output) {
@@ -30,14 +27,11 @@ Result<Operator> dequantize_f32(const ThreadPool& pool, const Tensor& input, con
   xnn_operator_t raw = nullptr;
   const xnn_status cs = xnn_create_convert_nc_qs8_f32(c, c, c, input.quant.scale,
                                                       static_cast<int8_t>(input.quant.zero_point), 0, &raw);
-  Result<Operator::Handle> op = adopt(cs, raw, "xnn_create_convert_nc_qs8_f32");
-  if (!op) return op.error();
-  if (Status s = check_status(xnn_setup_convert_nc_qs8_f32(op->get(), rows_of(input), input.as<const int8_t>(),
-                                                           output.as<float>(), pool.get()),
-                              "xnn_setup_convert_nc_qs8_f32");
-      !s)
-    return s.error();
-  return Operator(pool, std::move(*op));
+  return set_up_operator(pool, cs, raw, "xnn_create_convert_nc_qs8_f32", "xnn_setup_convert_nc_qs8_f32",
+                         [&](xnn_operator_t op) {
+                           return xnn_setup_convert_nc_qs8_f32(op, rows_of(input), input.as<const int8_t>(),
+                                                               output.as<float>(), pool.get());
+                         });
 }
 
 }  // namespace dfgap::engine::ops::xnn

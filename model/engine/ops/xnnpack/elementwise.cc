@@ -20,15 +20,10 @@ Result<Operator> binary(const ThreadPool& pool, const Tensor& a, const Tensor& b
   for (int i = 0; i < b.shape.rank; ++i) sb[static_cast<size_t>(i)] = static_cast<size_t>(b.shape[i]);
   xnn_operator_t raw = nullptr;
   const xnn_status cs = create(-std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(), 0, &raw);
-  Result<Operator::Handle> op = adopt(cs, raw, create_name);
-  if (!op) return op.error();
-  if (Status s = check_status(setup(op->get(), static_cast<size_t>(a.shape.rank), sa.data(),
-                                    static_cast<size_t>(b.shape.rank), sb.data(), a.as<const float>(),
-                                    b.as<const float>(), output.as<float>(), pool.get()),
-                              setup_name);
-      !s)
-    return s.error();
-  return Operator(pool, std::move(*op));
+  return set_up_operator(pool, cs, raw, create_name, setup_name, [&](xnn_operator_t op) {
+    return setup(op, static_cast<size_t>(a.shape.rank), sa.data(), static_cast<size_t>(b.shape.rank), sb.data(),
+                 a.as<const float>(), b.as<const float>(), output.as<float>(), pool.get());
+  });
 }
 
 // Copies rows of `channels` floats from a dense input into an output of pixel stride `stride`.
@@ -36,13 +31,9 @@ Result<Operator::Handle> strided_copy(const ThreadPool& pool, size_t rows, size_
                                       const void* input, void* output) {
   xnn_operator_t raw = nullptr;
   const xnn_status cs = xnn_create_copy_nc_x32(channels, channels, stride, 0, &raw);
-  Result<Operator::Handle> op = adopt(cs, raw, "xnn_create_copy_nc_x32");
-  if (!op) return op.error();
-  if (Status s = check_status(xnn_setup_copy_nc_x32(op->get(), rows, input, output, pool.get()),
-                              "xnn_setup_copy_nc_x32");
-      !s)
-    return s.error();
-  return op;
+  return set_up(cs, raw, "xnn_create_copy_nc_x32", "xnn_setup_copy_nc_x32", [&](xnn_operator_t op) {
+    return xnn_setup_copy_nc_x32(op, rows, input, output, pool.get());
+  });
 }
 }  // namespace
 

@@ -16,14 +16,11 @@ Result<Operator> linear_f32(const ThreadPool& pool, const Tensor& input, const T
   const xnn_status cs = xnn_create_fully_connected_nc_f32(
       in, out, in, out, weights.as<const float>(), bias ? bias->as<const float>() : nullptr,
       relu ? 0.0f : -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(), 0, &raw);
-  Result<Operator::Handle> op = adopt(cs, raw, "xnn_create_fully_connected_nc_f32");
-  if (!op) return op.error();
-  if (Status s = check_status(xnn_setup_fully_connected_nc_f32(op->get(), rows, input.as<const float>(),
-                                                               output.as<float>(), pool.get()),
-                              "xnn_setup_fully_connected_nc_f32");
-      !s)
-    return s.error();
-  return Operator(pool, std::move(*op));
+  return set_up_operator(pool, cs, raw, "xnn_create_fully_connected_nc_f32", "xnn_setup_fully_connected_nc_f32",
+                         [&](xnn_operator_t op) {
+                           return xnn_setup_fully_connected_nc_f32(op, rows, input.as<const float>(),
+                                                                   output.as<float>(), pool.get());
+                         });
 }
 
 Result<Operator> linear_qc8(const ThreadPool& pool, const Tensor& input, const Tensor& weights,

@@ -42,4 +42,23 @@ class Operator {
 // Wraps the out-parameter of an xnn_create_* call: create(&raw) then adopt.
 Result<Operator::Handle> adopt(xnn_status s, xnn_operator_t raw, const char* call);
 
+// Adopts what an xnn_create_* call returned, runs `setup(op)` (its xnn_setup_* call with the
+// arena pointers) and returns the handle; every factory ends here.
+template <class Setup>
+Result<Operator::Handle> set_up(xnn_status created, xnn_operator_t raw, const char* create_name,
+                                const char* setup_name, Setup&& setup) {
+  Result<Operator::Handle> op = adopt(created, raw, create_name);
+  if (!op) return op;
+  if (Status s = check_status(setup(op->get()), setup_name); !s) return s.error();
+  return op;
+}
+
+template <class Setup>
+Result<Operator> set_up_operator(const ThreadPool& pool, xnn_status created, xnn_operator_t raw,
+                                 const char* create_name, const char* setup_name, Setup&& setup) {
+  Result<Operator::Handle> op = set_up(created, raw, create_name, setup_name, setup);
+  if (!op) return op.error();
+  return Operator(pool, std::move(*op));
+}
+
 }  // namespace dfgap::engine::ops::xnn
