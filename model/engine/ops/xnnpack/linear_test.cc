@@ -16,6 +16,12 @@ struct Case {
   Shape in;
   int64_t out;
   bool relu;
+  int64_t in_features() const { return in[in.rank - 1]; }
+  Shape out_shape() const {
+    Shape s = in;
+    s[in.rank - 1] = out;
+    return s;
+  }
 };
 // Token tensors of the ViT (rows x dim), NHWC pixels of Lo2's per-pixel linears, odd sizes.
 const Case kCases[] = {{Shape{2, 7, 24}, 72, false}, {Shape{1, 5, 3, 13}, 11, true}, {Shape{1, 1}, 1, false},
@@ -24,9 +30,8 @@ const Case kCases[] = {{Shape{2, 7, 24}, 72, false}, {Shape{1, 5, 3, 13}, 11, tr
 TEST(XnnLinear, F32MatchesReferenceOnOneAndTwoThreads) {
   std::mt19937 rng(31);
   for (const Case& c : kCases) {
-    const int64_t in = c.in[c.in.rank - 1];
-    Shape out_shape = c.in;
-    out_shape[c.in.rank - 1] = c.out;
+    const int64_t in = c.in_features();
+    const Shape out_shape = c.out_shape();
     Owned<float> x(c.in), w(Shape{c.out, in}), b(Shape{c.out}), want(out_shape), y1(out_shape), y2(out_shape);
     ops::testing::fill_uniform(x, rng, -2, 2);
     ops::testing::fill_uniform(w, rng, -1, 1);
@@ -44,9 +49,8 @@ TEST(XnnLinear, F32MatchesReferenceOnOneAndTwoThreads) {
 TEST(XnnLinear, Qc8WithinOneLsbOfReferenceOnOneAndTwoThreads) {
   std::mt19937 rng(32);
   for (const Case& c : kCases) {
-    const int64_t in = c.in[c.in.rank - 1];
-    Shape out_shape = c.in;
-    out_shape[c.in.rank - 1] = c.out;
+    const int64_t in = c.in_features();
+    const Shape out_shape = c.out_shape();
     QuantizedProblem q(c.in, Shape{c.out, in}, out_shape, in, rng);
     Owned<int8_t> want = q.y, y2 = q.y;
     ASSERT_TRUE(linear_q8_ref(q.x.t, q.w.t, &q.bias.t, want.t, c.relu).ok());
