@@ -16,10 +16,15 @@ from torch.nn import functional as F
 def gelu(x: torch.Tensor) -> torch.Tensor:
     y = F.gelu(x)
     if y.requires_grad:
-        strides = y.stride()
+        # The hook must not hold y: y -> its grad_fn -> the hook -> y would be a reference
+        # cycle, and every step's activations would wait for Python's cycle collector (we
+        # measured a training process at 15 GB).
+        size, strides = y.shape, y.stride()
 
         def match_layout(g: torch.Tensor) -> torch.Tensor:
-            return g if g.stride() == strides else torch.empty_like(y).copy_(g)
+            if g.stride() == strides:
+                return g
+            return torch.empty_strided(size, strides, dtype=g.dtype, device=g.device).copy_(g)
 
         y.register_hook(match_layout)
     return y

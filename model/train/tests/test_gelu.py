@@ -48,3 +48,18 @@ def test_backbone_backward_is_repeatable():
         for n in g:
             assert torch.isfinite(g[n]).all(), n
             assert torch.allclose(g[n], grads[0][n], rtol=1e-4, atol=1e-6), n
+
+
+def test_the_hook_leaves_no_reference_cycle():
+    """A graph through gelu is freed as soon as it is dropped, without the cycle collector."""
+    import gc
+    import weakref
+    gc.disable()
+    try:
+        x = torch.randn(2, 8, 4, 4, requires_grad=True)
+        y = gelu(x)
+        ref = weakref.ref(y)
+        del y
+        assert ref() is None
+    finally:
+        gc.enable()
