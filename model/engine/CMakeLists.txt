@@ -1,3 +1,27 @@
 # The inference engine: tensors, the model file, the arena, kernels, the DFGAP graph.
 add_library(dfgap_tensor INTERFACE)
 target_link_libraries(dfgap_tensor INTERFACE dfgap_common)
+
+find_package(ZLIB REQUIRED)
+
+# What the graph is built on: the checked model file, its weights as the kernels read them, and
+# the planned activation arena (docs/engine.md).
+set(DFGAP_ENGINE_CORE_SOURCES
+    file_bytes.cc strict_json.cc python_format.cc model_file.cc)
+add_library(dfgap_engine_core ${DFGAP_ENGINE_CORE_SOURCES})
+target_link_libraries(dfgap_engine_core PUBLIC dfgap_tensor ZLIB::ZLIB)
+
+# The model-file loader under libFuzzer, ASan and UBSan (deploy/fuzz.sh configures a clang
+# build with this on). The loader's sources are compiled into the target itself so that they
+# carry the fuzzer's coverage instrumentation.
+option(DFGAP_FUZZ "Build the model-file fuzz target (needs clang and libFuzzer)" OFF)
+if(DFGAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DFGAP_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_executable(dfgap_model_file_fuzz model_file_fuzz.cc ${DFGAP_ENGINE_CORE_SOURCES})
+  set(DFGAP_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
+  target_compile_options(dfgap_model_file_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
+  target_link_options(dfgap_model_file_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
+  target_link_libraries(dfgap_model_file_fuzz PRIVATE dfgap_tensor ZLIB::ZLIB)
+endif()

@@ -1,0 +1,46 @@
+// libFuzzer target for the model-file loader (deploy/fuzz.sh builds and runs it). Each input is
+// opened twice: as it is, and with both checksums recomputed so that mutated bytes get past
+// checks 5 and 13 and reach the JSON and tensor-table checks. A file that opens must give views
+// that lie inside the mapping: every tensor's first and last byte is read (ASan checks it).
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <vector>
+
+#include "model/engine/model_file.h"
+
+namespace {
+
+volatile unsigned char sink;
+
+void touch(const dfgap::engine::ModelFile& m) {
+  for (const dfgap::engine::TensorEntry& e : m.entries()) {
+    if (m.find(e.name) != &e) __builtin_trap();
+    auto t = m.view(e);
+    if (!t) continue;
+    if (t->bytes() != e.size) __builtin_trap();
+    if (e.size > 0) {
+      const auto* p = static_cast<const unsigned char*>(t->data);
+      sink = static_cast<unsigned char>(p[0] ^ p[e.size - 1]);
+    }
+    for (size_t c = 0; c < e.scales.size(); ++c) sink = static_cast<unsigned char>(e.scales[c] > 0);
+  }
+}
+
+void put32(std::vector<std::byte>& b, size_t at, uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + static_cast<size_t>(i)] = static_cast<std::byte>(v >> (8 * i));
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::span<const std::byte> bytes(reinterpret_cast<const std::byte*>(data), size);
+  if (auto m = dfgap::engine::ModelFile::open_bytes(bytes, "fuzz")) touch(*m);
+  if (size < 64) return 0;
+  std::vector<std::byte> fixed(bytes.begin(), bytes.end());
+  put32(fixed, 56, dfgap::engine::crc32_of(std::span<const std::byte>(fixed).subspan(64)));
+  put32(fixed, 60, dfgap::engine::crc32_of(std::span<const std::byte>(fixed).first(60)));
+  if (auto m = dfgap::engine::ModelFile::open_bytes(fixed, "fuzz")) touch(*m);
+  return 0;
+}
