@@ -11,6 +11,11 @@ set(DFGAP_ENGINE_CORE_SOURCES
 add_library(dfgap_engine_core ${DFGAP_ENGINE_CORE_SOURCES})
 target_link_libraries(dfgap_engine_core PUBLIC dfgap_tensor ZLIB::ZLIB)
 
+# model_file_test runs model_file_cases.py (Debian's /usr/bin/python3 and the real Python
+# reader and writer) to compare both readers on the same damaged files.
+dfgap_test(engine_core_test model_file_test.cc)
+target_link_libraries(engine_core_test PRIVATE dfgap_engine_core)
+
 # The model-file loader under libFuzzer, ASan and UBSan (deploy/fuzz.sh configures a clang
 # build with this on). The loader's sources are compiled into the target itself so that they
 # carry the fuzzer's coverage instrumentation.

@@ -40,18 +40,23 @@ class Builder {
     stack_.pop_back();
     return true;
   }
-  bool parse_error(std::size_t position, const std::string& last_token, const nlohmann::detail::exception& ex) {
+  bool parse_error(std::size_t position, const std::string&, const nlohmann::detail::exception& ex) {
     if (error_.empty()) {
-      // Python's scanner names the non-JSON constants it meets where a value starts.
-      const size_t start = position >= last_token.size() ? position - last_token.size() : 0;
-      const std::string_view at = text_.substr(std::min(start, text_.size()));
-      for (std::string_view c : {"NaN", "Infinity", "-Infinity"}) {
-        if (at.starts_with(c)) {
-          error_ = std::string("'").append(c).append("' is not JSON");
+      // Python's scanner names the non-JSON constants it meets where a value starts; nlohmann
+      // stops on their first letter (after the '-' of -Infinity) while parsing a value.
+      std::string what = ex.what();
+      const size_t at = position > 0 ? position - 1 : 0;
+      if (what.find("while parsing value") != std::string::npos && at < text_.size()) {
+        const std::string_view rest = text_.substr(at);
+        const bool minus = at > 0 && text_[at - 1] == '-';
+        const char* constant = rest.starts_with("NaN") && !minus  ? "NaN"
+                               : rest.starts_with("Infinity")     ? (minus ? "-Infinity" : "Infinity")
+                                                                  : nullptr;
+        if (constant != nullptr) {
+          error_ = std::string("'").append(constant).append("' is not JSON");
           return false;
         }
       }
-      std::string what = ex.what();
       if (what.starts_with("[json.exception.")) what.erase(0, what.find(']') + 2);
       error_ = what;
     }

@@ -13,10 +13,12 @@ from dfgap.model_file import write_model  # noqa: E402
 def main(out: str) -> None:
     os.makedirs(out, exist_ok=True)
     meta = {"name": "seed", "producer": "make_seeds", "producer_version": "1"}
-    # The worked example of docs/model-format.md.
+    # The worked example of docs/model-format.md, byte for byte.
     write_model(os.path.join(out, "tiny.dfgm"),
                 {"seg.w": np.array([1.0, -2.0], np.float32), "seg.q": np.array([[1, -1], [127, -128]], np.int8)},
-                {"seg": {"image_size": 8}}, dict(meta, stages=["seg"]), quant={"seg.q": ([0.5, 0.25], [0, -1], 0)})
+                {"seg": {"image_size": 8}},
+                {"name": "tiny", "producer": "docs", "producer_version": "1", "stages": ["seg"]},
+                quant={"seg.q": ([0.5, 0.25], [0, -1], 0)})
     rng = np.random.default_rng(1)
     write_model(os.path.join(out, "both.dfgm"),
                 {"seg.conv.weight": rng.standard_normal((2, 3, 1, 1)).astype(np.float16),

@@ -133,6 +133,14 @@ def _reject_constant(name):
     raise ValueError(f"'{name}' is not JSON")
 
 
+def _finite_float(text):
+    # json.loads reads 1e400 as inf; the format has no infinities (the C++ reader's words).
+    v = float(text)
+    if not math.isfinite(v):
+        raise ValueError(f"number overflow parsing '{text}'")
+    return v
+
+
 # ---------------------------------------------------------------------------------------------
 # Checks shared by the reader and the writer
 
@@ -255,7 +263,7 @@ def _check_document(path: str, doc: Any, header: Header) -> Tuple[List[TensorEnt
                                  "the table is not sorted by name (byte order)"))
         previous = key_bytes
         dtype = e["dtype"]
-        if dtype not in DTYPES:
+        if not isinstance(dtype, str) or dtype not in DTYPES:  # (a list is unhashable)
             raise ModelFileError(path, f"{where}: unknown dtype {json.dumps(dtype)} (known: {' '.join(DTYPES)})")
         shape = e["shape"]
         if not isinstance(shape, list) or not all(_is_int(d) and d >= 0 for d in shape):
@@ -424,7 +432,8 @@ def _parse(path: str, mapping: mmap.mmap, file_size: int) -> ModelFile:
     except UnicodeDecodeError as e:
         raise ModelFileError(path, f"the JSON section is not UTF-8 (byte {e.start})") from e
     try:
-        doc = json.loads(text, object_pairs_hook=_reject_duplicate_keys, parse_constant=_reject_constant)
+        doc = json.loads(text, object_pairs_hook=_reject_duplicate_keys, parse_constant=_reject_constant,
+                         parse_float=_finite_float)
     except ValueError as e:
         raise ModelFileError(path, f"the JSON section is not valid JSON: {e}") from e
     entries, _ = _check_document(path, doc, h)
