@@ -275,10 +275,13 @@ def main(out):
 
 
 def table(path):
-    """The Python reader's tensor table of a file: name, dtype, shape (AxB), offset, size."""
+    """The Python reader's tensor table of a file: name, dtype, shape (AxB), offset, size, and the
+    sum of the values as numpy reads them (float32 for float tensors, summed in float64)."""
     m = read_model(path)
     for e in m.entries:
-        print("\t".join([e.name, e.dtype, "x".join(str(d) for d in e.shape), str(e.offset), str(e.size)]))
+        a = m.tensors[e.name]
+        total = repr(float(a.astype(np.float32).astype(np.float64).sum())) if a.dtype.kind == "f" else str(int(a.astype(np.int64).sum()))
+        print("\t".join([e.name, e.dtype, "x".join(str(d) for d in e.shape), str(e.offset), str(e.size), total]))
     m.close()
 
 

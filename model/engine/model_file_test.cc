@@ -201,8 +201,8 @@ TEST(ModelFile, TheShippedModelOpensWithEveryTensorAsPythonReadsIt) {
   std::ifstream in(table);
   size_t rows = 0;
   for (std::string line; std::getline(in, line); ++rows) {
-    const auto f = split(line, '\t');  // name dtype shape offset size
-    ASSERT_EQ(f.size(), 5u) << line;
+    const auto f = split(line, '\t');  // name dtype shape offset size sum
+    ASSERT_EQ(f.size(), 6u) << line;
     const TensorEntry* e = m->find(f[0]);
     ASSERT_NE(e, nullptr) << f[0];
     EXPECT_EQ(e->dtype_name, f[1]) << f[0];

@@ -23,12 +23,14 @@ def main(out: str) -> None:
     write_model(os.path.join(out, "both.dfgm"),
                 {"seg.conv.weight": rng.standard_normal((2, 3, 1, 1)).astype(np.float16),
                  "seg.conv.bias": np.zeros(2, np.float32),
+                 "seg.qconv.weight": np.arange(-6, 6, dtype=np.int8).reshape(2, 3, 1, 2),
                  "seg.empty": np.zeros((0, 4), np.float32),
                  "seg.scalar": np.array(3.5, np.float32),
                  "pose.u": np.arange(5, dtype=np.uint8),
                  "pose.b": np.array([7, -9], np.int32)},
                 {"seg": {"image_size": 8}, "pose": {"crop_size": 14}}, dict(meta, stages=["seg", "pose"]),
-                quant={"pose.u": ([0.1], [3], -1), "pose.b": ([0.01], [0], -1)})
+                quant={"pose.u": ([0.1], [3], -1), "pose.b": ([0.01], [0], -1),
+                       "seg.qconv.weight": ([0.1, 0.2, 0.3], [0, 0, 0], 1)})
     write_model(os.path.join(out, "pose.dfgm"), {"pose.x": np.ones((3, 2), np.float32)},
                 {"pose": {}}, dict(meta, stages=["pose"]))
 
