@@ -8,13 +8,14 @@ find_package(ZLIB REQUIRED)
 # the planned activation arena (docs/engine.md).
 set(DFGAP_ENGINE_CORE_SOURCES
     file_bytes.cc strict_json.cc python_format.cc model_file.cc
-    weight_layout.cc weight_block.cc batch_norm_fold.cc)
+    weight_layout.cc weight_block.cc batch_norm_fold.cc arena_planner.cc arena.cc)
 add_library(dfgap_engine_core ${DFGAP_ENGINE_CORE_SOURCES})
 target_link_libraries(dfgap_engine_core PUBLIC dfgap_tensor ZLIB::ZLIB)
 
 # model_file_test runs model_file_cases.py (Debian's /usr/bin/python3 and the real Python
 # reader and writer) to compare both readers on the same damaged files.
-dfgap_test(engine_core_test model_file_test.cc weight_block_test.cc batch_norm_fold_test.cc)
+dfgap_test(engine_core_test model_file_test.cc weight_block_test.cc batch_norm_fold_test.cc
+           arena_planner_test.cc arena_test.cc)
 target_link_libraries(engine_core_test PRIVATE dfgap_engine_core)
 
 # The model-file loader under libFuzzer, ASan and UBSan (deploy/fuzz.sh configures a clang
