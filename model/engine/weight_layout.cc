@@ -14,6 +14,7 @@ int ohwi_axis(int oihw_axis) {
 void oihw_to_ohwi(const void* src, void* dst, const Shape& oihw, size_t element_size) {
   const auto O = static_cast<size_t>(oihw[0]), I = static_cast<size_t>(oihw[1]);
   const auto H = static_cast<size_t>(oihw[2]), W = static_cast<size_t>(oihw[3]);
+  if (O * I * H * W == 0) return;  // (and no loop over a huge dimension of an empty tensor)
   const auto* s = static_cast<const unsigned char*>(src);
   auto* d = static_cast<unsigned char*>(dst);
   for (size_t o = 0; o < O; ++o)
