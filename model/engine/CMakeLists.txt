@@ -12,6 +12,9 @@ set(DFGAP_ENGINE_CORE_SOURCES
 add_library(dfgap_engine_core ${DFGAP_ENGINE_CORE_SOURCES})
 target_link_libraries(dfgap_engine_core PUBLIC dfgap_tensor ZLIB::ZLIB)
 
+add_executable(dfgap-model-info model_info_main.cc)
+target_link_libraries(dfgap-model-info PRIVATE dfgap_engine_core CLI11::CLI11)
+
 # model_file_test runs model_file_cases.py (Debian's /usr/bin/python3 and the real Python
 # reader and writer) to compare both readers on the same damaged files.
 dfgap_test(engine_core_test model_file_test.cc weight_block_test.cc batch_norm_fold_test.cc
