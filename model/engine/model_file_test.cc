@@ -1,42 +1,28 @@
 #include "model/engine/model_file.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "model/engine/python_format.h"
 #include "model/engine/strict_json.h"
+#include "model/engine/test_scripts.h"
 
 namespace dfgap::engine {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string source_dir() {
-  const char* s = std::getenv("DFGAP_SOURCE_DIR");
-  return s != nullptr ? s : ".";
-}
-
-// Runs a Python script of this folder (Debian's interpreter) and returns its exit status.
-int run_python(const std::string& args) {
-  const std::string cmd = "/usr/bin/python3 " + source_dir() + "/model/engine/" + args;
-  return std::system(cmd.c_str());
-}
-
-std::vector<std::string> split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  for (std::string f; std::getline(ss, f, sep);) out.push_back(f);
-  return out;
-}
+using test_scripts::python_table;
+using test_scripts::run_python;
+using test_scripts::source_dir;
+using test_scripts::split_tabs;
+using test_scripts::temp_path;
 
 struct Case {
   std::string name;
@@ -49,12 +35,12 @@ struct Case {
 class ModelFileCases : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("dfgap_model_cases_" + std::to_string(::getpid())));
-    ASSERT_EQ(run_python("model_file_cases.py " + dir_->string()), 0);
+    dir_ = new fs::path(temp_path("model_cases"));
+    ASSERT_EQ(run_python("model/engine/model_file_cases.py", dir_->string()), 0);
     std::ifstream in(*dir_ / "cases.tsv");
     cases_ = new std::vector<Case>;
     for (std::string line; std::getline(in, line);) {
-      auto f = split(line, '\t');
+      auto f = split_tabs(line);
       ASSERT_EQ(f.size(), 4u) << line;
       cases_->push_back({f[0], std::stoi(f[1]), f[2], f[3]});
     }
@@ -128,8 +114,8 @@ TEST(ModelFile, Crc32IsZlibs) {
 
 // docs/model-format.md's worked example, byte for byte as the document shows it.
 TEST(ModelFile, TheWorkedExampleReadsAsDocumented) {
-  const fs::path dir = fs::temp_directory_path() / ("dfgap_tiny_" + std::to_string(::getpid()));
-  ASSERT_EQ(std::system(("/usr/bin/python3 " + source_dir() + "/tests/fuzz/make_seeds.py " + dir.string()).c_str()), 0);
+  const fs::path dir = temp_path("tiny");
+  ASSERT_EQ(run_python("tests/fuzz/make_seeds.py", dir.string()), 0);
   auto m = ModelFile::open((dir / "tiny.dfgm").string());
   ASSERT_TRUE(m) << m.error().message;
   EXPECT_EQ(m->file_size(), 512u);
@@ -196,13 +182,10 @@ TEST(ModelFile, TheShippedModelOpensWithEveryTensorAsPythonReadsIt) {
   ASSERT_TRUE(m) << m.error().message;
   EXPECT_EQ(m->stages(), (std::vector<std::string>{"seg", "pose"}));
   EXPECT_EQ(m->entries().size(), m->header().tensor_count);
-  const std::string table = (fs::temp_directory_path() / ("dfgap_table_" + std::to_string(::getpid()))).string();
-  ASSERT_EQ(run_python("model_file_cases.py --table " + path + " > " + table), 0);
-  std::ifstream in(table);
   size_t rows = 0;
-  for (std::string line; std::getline(in, line); ++rows) {
-    const auto f = split(line, '\t');  // name dtype shape offset size sum
-    ASSERT_EQ(f.size(), 6u) << line;
+  for (const auto& f : python_table(path)) {  // name dtype shape offset size sum
+    ++rows;
+    ASSERT_EQ(f.size(), 6u);
     const TensorEntry* e = m->find(f[0]);
     ASSERT_NE(e, nullptr) << f[0];
     EXPECT_EQ(e->dtype_name, f[1]) << f[0];
@@ -220,7 +203,6 @@ TEST(ModelFile, TheShippedModelOpensWithEveryTensorAsPythonReadsIt) {
   }
   EXPECT_EQ(rows, m->entries().size());
   EXPECT_GT(rows, 100u);
-  fs::remove(table);
 }
 
 TEST(PythonFormat, FloatsPrintAsPythonsRepr) {

@@ -1,16 +1,13 @@
 #include "model/engine/weight_block.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "model/engine/half.h"
+#include "model/engine/test_scripts.h"
 #include "model/engine/weight_layout.h"
 
 namespace dfgap::engine {
@@ -18,10 +15,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string source_dir() {
-  const char* s = std::getenv("DFGAP_SOURCE_DIR");
-  return s != nullptr ? s : ".";
-}
+using test_scripts::python_table;
+using test_scripts::run_python;
+using test_scripts::temp_path;
 
 TEST(HalfToFloat, KnownValues) {
   EXPECT_EQ(half_to_float(0x3c00), 1.0f);
@@ -82,9 +78,8 @@ TEST(WeightLayout, OihwBecomesOhwi) {
 class WeightBlockSeeds : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("dfgap_weights_" + std::to_string(::getpid()));
-    const std::string cmd = "/usr/bin/python3 " + source_dir() + "/tests/fuzz/make_seeds.py " + dir_.string();
-    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    dir_ = temp_path("weights");
+    ASSERT_EQ(run_python("tests/fuzz/make_seeds.py", dir_.string()), 0);
   }
   void TearDown() override { fs::remove_all(dir_); }
   ModelFile open(const std::string& name) {
@@ -163,21 +158,15 @@ TEST_F(WeightBlockSeeds, ConvNamesAreChecked) {
 
 // The shipped f16 model: every tensor converted, and its values sum as numpy's do.
 TEST(WeightBlock, TheShippedModelConvertsToWhatNumpyReads) {
-  const std::string path = source_dir() + "/model/weights/dfgap-edge.dfgap";
+  const std::string path = test_scripts::source_dir() + "/model/weights/dfgap-edge.dfgap";
   auto file = ModelFile::open(path);
   ASSERT_TRUE(file) << file.error().message;
-  const fs::path table = fs::temp_directory_path() / ("dfgap_wtable_" + std::to_string(::getpid()));
-  const std::string cmd = "/usr/bin/python3 " + source_dir() + "/model/engine/model_file_cases.py --table " + path +
-                          " > " + table.string();
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const auto table = python_table(path);
   auto block = WeightBlock::load(std::move(file).value());
   ASSERT_TRUE(block) << block.error().message;
-  std::ifstream in(table);
   size_t rows = 0, halves = 0;
-  for (std::string line; std::getline(in, line); ++rows) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, '\t');) f.push_back(x);
+  for (const auto& f : table) {
+    ++rows;
     ASSERT_EQ(f.size(), 6u);
     auto t = block->tensor(f[0]);
     ASSERT_TRUE(t) << t.error().message;
@@ -191,7 +180,6 @@ TEST(WeightBlock, TheShippedModelConvertsToWhatNumpyReads) {
     }
     EXPECT_NEAR(sum, std::stod(f[5]), 1e-12 * magnitude + 1e-30) << f[0];
   }
-  fs::remove(table);
   EXPECT_EQ(rows, block->file().entries().size());
   EXPECT_GT(halves, 100u);
   EXPECT_GT(block->owned_bytes(), 2 * 6000000u);

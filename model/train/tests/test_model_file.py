@@ -237,6 +237,7 @@ def test_json_section_must_be_a_well_formed_object(model_path):
         (b'"text"', "the JSON section is not an object (it is a string)"),
         (b'{"a": 1, "a": 2}', "the JSON section is not valid JSON: key 'a' appears twice"),
         (b'{"x": NaN}', "the JSON section is not valid JSON: 'NaN' is not JSON"),
+        (b'{"x": 1e400}', "the JSON section is not valid JSON: number overflow parsing '1e400'"),
         (b'{"x": "\xff"}', "the JSON section is not UTF-8 (byte 7)"),
         (b'{"meta": {}, "tensors": []}', "the JSON section: 'config' is missing"),
     ]:
@@ -289,6 +290,8 @@ def test_tensor_table_rejections(model_path):
         "tensor 'seg.conv.bias': size is 12 bytes, but shape [4] of f32 needs 16"
     assert corrupt(model_path, set_field("seg.conv.bias", "dtype", "f64")) == \
         "tensor 'seg.conv.bias': unknown dtype \"f64\" (known: f32 f16 i8 u8 i32)"
+    assert corrupt(model_path, set_field("seg.conv.bias", "dtype", ["f32"])) == \
+        "tensor 'seg.conv.bias': unknown dtype [\"f32\"] (known: f32 f16 i8 u8 i32)"
     assert corrupt(model_path, set_field("seg.conv.bias", "shape", [2, -2])).startswith(
         "tensor 'seg.conv.bias': shape [2, -2] is not a list of integers >= 0")
     assert corrupt(model_path, set_field("seg.conv.bias", "shape", [1] * 9)) == \
