@@ -1,2 +1,3 @@
 add_subdirectory(grasp)
 add_subdirectory(plc_demo)
+add_subdirectory(camera_tool)

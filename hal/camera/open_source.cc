@@ -1,0 +1,66 @@
+#include "hal/camera/open_source.h"
+
+#include <cstdio>
+
+#include "hal/camera/libcamera_source.h"
+#include "hal/camera/replay_source.h"
+#include "hal/camera/v4l2_source.h"
+
+namespace dfgap::camera {
+namespace {
+
+template <class T>
+Result<std::unique_ptr<FrameSource>> upcast(Result<std::unique_ptr<T>> r) {
+  if (!r) return r.error();
+  return std::unique_ptr<FrameSource>(std::move(*r));
+}
+
+}  // namespace
+
+Result<std::unique_ptr<FrameSource>> open_source(const std::string& spec, const SourceOptions& o) {
+  const auto colon = spec.find(':');
+  const std::string kind = spec.substr(0, colon);
+  const std::string arg = colon == std::string::npos ? "" : spec.substr(colon + 1);
+  if (kind == "v4l2") {
+    V4l2Config c;
+    c.device = arg.empty() ? "/dev/video0" : arg;
+    c.width = o.width;
+    c.height = o.height;
+    c.format = o.format;
+    c.fps = o.fps;
+    c.buffers = o.buffers;
+    c.log = o.log;
+    return upcast(V4l2Source::open(c));
+  }
+  if (kind == "libcamera") {
+    LibcameraConfig c;
+    c.camera_id = arg;
+    c.width = o.width;
+    c.height = o.height;
+    c.format = o.format;
+    c.buffers = o.buffers;
+    c.log = o.log;
+    return upcast(LibcameraSource::open(c));
+  }
+  if (kind == "replay") {
+    ReplayConfig c;
+    c.path = arg;
+    c.paced = o.paced;
+    c.loop = o.loop;
+    c.log = o.log;
+    return upcast(ReplaySource::open(c));
+  }
+  return Error{"source '" + spec + "': expected v4l2:DEVICE, libcamera:[ID] or replay:PATH"};
+}
+
+Status parse_size(const std::string& text, uint32_t& width, uint32_t& height) {
+  unsigned w = 0, h = 0;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%ux%u%c", &w, &h, &tail) != 2 || w == 0 || h == 0 || w > 16384 || h > 16384)
+    return Error{"size '" + text + "': expected WIDTHxHEIGHT"};
+  width = w;
+  height = h;
+  return Status::Ok();
+}
+
+}  // namespace dfgap::camera

@@ -1,0 +1,154 @@
+#include "hal/camera/recording_format.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+namespace dfgap::camera {
+namespace {
+
+void put32(uint8_t* p, uint32_t v) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
+}
+void put64(uint8_t* p, uint64_t v) {
+  for (int i = 0; i < 8; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
+}
+uint32_t get32(const uint8_t* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= uint32_t{p[i]} << (8 * i);
+  return v;
+}
+uint64_t get64(const uint8_t* p) {
+  uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v |= uint64_t{p[i]} << (8 * i);
+  return v;
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
+uint32_t crc32_of(std::span<const uint8_t> bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  // zlib takes uInt lengths: feed large payloads in pieces.
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const size_t n = std::min<size_t>(bytes.size() - done, 1u << 30);
+    crc = crc32(crc, bytes.data() + done, static_cast<uInt>(n));
+    done += n;
+  }
+  return static_cast<uint32_t>(crc);
+}
+
+// Segment header: magic[8] version u32, index u32, created_unix_ns i64, reserved u32, crc u32.
+void encode_segment_header(const SegmentHeader& h, std::span<uint8_t, kSegmentHeaderBytes> out) {
+  uint8_t* p = out.data();
+  std::memcpy(p, kSegmentMagic.data(), 8);
+  put32(p + 8, kRecordingVersion);
+  put32(p + 12, h.index);
+  put64(p + 16, static_cast<uint64_t>(h.created_unix_ns));
+  put32(p + 24, 0);
+  put32(p + 28, crc32_of({p, 28}));
+}
+
+Result<SegmentHeader> decode_segment_header(std::span<const uint8_t, kSegmentHeaderBytes> in) {
+  const uint8_t* p = in.data();
+  if (std::memcmp(p, kSegmentMagic.data(), 8) != 0) return Error{"not a recording segment (bad magic)"};
+  if (get32(p + 28) != crc32_of({p, 28})) return Error{"segment header CRC mismatch"};
+  const uint32_t version = get32(p + 8);
+  if (version != kRecordingVersion)
+    return Error{"segment version " + std::to_string(version) + ", this reader knows " +
+                 std::to_string(kRecordingVersion)};
+  return SegmentHeader{get32(p + 12), static_cast<int64_t>(get64(p + 16))};
+}
+
+RecordHeader record_header_for(const Frame& f) {
+  RecordHeader h;
+  h.sequence = f.sequence;
+  h.t_monotonic_ns = f.t_monotonic.count();
+  h.t_driver_ns = f.t_driver.count();
+  h.width = f.format.width;
+  h.height = f.format.height;
+  h.fourcc = fourcc_of(f.format.pixel_format);
+  h.stride = f.format.stride;
+  h.payload_bytes = static_cast<uint32_t>(f.data.size());
+  h.payload_crc = crc32_of(f.data);
+  return h;
+}
+
+// Record header: magic[4], header_bytes u32, sequence u64, t_monotonic_ns i64, t_driver_ns i64,
+// width, height, fourcc, stride, payload_bytes, payload_crc, flags, header_crc (u32 each).
+void encode_record_header(const RecordHeader& h, std::span<uint8_t, kRecordHeaderBytes> out) {
+  uint8_t* p = out.data();
+  std::memcpy(p, kRecordMagic.data(), 4);
+  put32(p + 4, kRecordHeaderBytes);
+  put64(p + 8, h.sequence);
+  put64(p + 16, static_cast<uint64_t>(h.t_monotonic_ns));
+  put64(p + 24, static_cast<uint64_t>(h.t_driver_ns));
+  put32(p + 32, h.width);
+  put32(p + 36, h.height);
+  put32(p + 40, h.fourcc);
+  put32(p + 44, h.stride);
+  put32(p + 48, h.payload_bytes);
+  put32(p + 52, h.payload_crc);
+  put32(p + 56, 0);
+  put32(p + 60, crc32_of({p, 60}));
+}
+
+Result<RecordHeader> decode_record_header(std::span<const uint8_t, kRecordHeaderBytes> in) {
+  const uint8_t* p = in.data();
+  if (std::memcmp(p, kRecordMagic.data(), 4) != 0) return Error{"not a frame record (bad magic)"};
+  if (get32(p + 60) != crc32_of({p, 60})) return Error{"frame record header CRC mismatch"};
+  if (get32(p + 4) != kRecordHeaderBytes) return Error{"frame record header size " + std::to_string(get32(p + 4))};
+  RecordHeader h;
+  h.sequence = get64(p + 8);
+  h.t_monotonic_ns = static_cast<int64_t>(get64(p + 16));
+  h.t_driver_ns = static_cast<int64_t>(get64(p + 24));
+  h.width = get32(p + 32);
+  h.height = get32(p + 36);
+  h.fourcc = get32(p + 40);
+  h.stride = get32(p + 44);
+  h.payload_bytes = get32(p + 48);
+  h.payload_crc = get32(p + 52);
+  if (h.width == 0 || h.height == 0 || h.width > 16384 || h.height > 16384)
+    return Error{"frame record size " + std::to_string(h.width) + "x" + std::to_string(h.height)};
+  return h;
+}
+
+std::filesystem::path segment_path(const std::filesystem::path& dir, uint32_t index, bool open) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%08u%s", index, open ? kOpenSuffix : kSegmentSuffix);
+  return dir / name;
+}
+
+int64_t segment_number(const std::filesystem::path& file) {
+  const std::string name = file.filename().string();
+  std::string stem;
+  if (ends_with(name, kOpenSuffix)) stem = name.substr(0, name.size() - std::strlen(kOpenSuffix));
+  else if (ends_with(name, kSegmentSuffix)) stem = name.substr(0, name.size() - std::strlen(kSegmentSuffix));
+  else return -1;
+  if (stem.empty() || stem.size() > 9 || !std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return -1;
+  return std::stoll(stem);
+}
+
+Result<std::vector<std::filesystem::path>> list_segments(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::vector<std::pair<int64_t, std::filesystem::path>> found;
+  for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::directory_iterator();
+       it.increment(ec)) {
+    const int64_t n = segment_number(it->path());
+    if (n >= 0 && it->is_regular_file()) found.emplace_back(n, it->path());
+  }
+  if (ec) return Error{dir.string() + ": " + ec.message()};
+  std::sort(found.begin(), found.end());
+  std::vector<std::filesystem::path> paths;
+  for (auto& [n, p] : found) paths.push_back(std::move(p));
+  return paths;
+}
+
+}  // namespace dfgap::camera
