@@ -51,3 +51,21 @@ add_test(NAME plc_docs_example
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/plc)
 set_tests_properties(plc_docs_example PROPERTIES TIMEOUT 120
   ENVIRONMENT "DFGAP_PLC_DEMO=$<TARGET_FILE:dfgap-plc-demo>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+
+# The camera HAL against real drivers in the emulated machine: vivid (V4L2, shipped by Debian) in
+# YUYV and NV12 at 640x480 30 fps with a slow consumer and an unplug, and vimc (libcamera 0.0.3,
+# built out of tree) with the IPA files of Debian's libcamera-ipa. dfgap-camera-check does the
+# checks in the guest (tests/hil/camera_check.cc).
+add_executable(dfgap-camera-check hil/camera_check.cc)
+target_link_libraries(dfgap-camera-check PRIVATE dfgap_camera CLI11::CLI11)
+add_test(NAME hil_camera_v4l2
+         COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh camera_v4l2 $<TARGET_FILE:dfgap-camera-check>
+                 $<TARGET_FILE:dfgap-camera>)
+set_tests_properties(hil_camera_v4l2 PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77)
+pkg_get_variable(LIBCAMERA_LIBDIR libcamera libdir)
+add_test(NAME hil_camera_libcamera
+         COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh camera_libcamera
+                 --copy ${LIBCAMERA_LIBDIR}/libcamera/ipa_vimc.so --copy ${LIBCAMERA_LIBDIR}/libcamera/ipa_vimc.so.sign
+                 --copy ${LIBCAMERA_LIBDIR}/libcamera/vimc_ipa_proxy --copy /usr/share/libcamera/ipa/vimc/vimc.conf
+                 $<TARGET_FILE:dfgap-camera-check>)
+set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77)

@@ -11,10 +11,12 @@
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <thread>
 
 #include <libcamera/libcamera.h>
 
 #include "common/unique_fd.h"
+#include "hal/camera/latest_buffer.h"
 
 namespace dfgap::camera {
 namespace lc = libcamera;
@@ -90,6 +92,11 @@ struct LibcameraSource::Impl {
   FrameFormat format;
   std::string description;
   UniqueFd event;  // the callback's doorbell
+  UniqueFd stop_event;
+  std::thread capture;
+  LatestBuffer latest;
+  std::array<std::chrono::nanoseconds, kMaxBuffers> completed_at{};  // when our thread got each request
+  std::mutex stats_mutex;
 
   // Completed requests, written by libcamera's thread, read by the loop: a fixed ring.
   std::mutex ring_mutex;
@@ -97,11 +104,17 @@ struct LibcameraSource::Impl {
   size_t ring_head = 0, ring_count = 0;
 
   int held = -1;
+  bool failed_reported = false;
   bool have_sequence = false;
   uint64_t last_sequence = 0;
   SourceStats stats;
 
   ~Impl() {
+    if (capture.joinable()) {
+      const uint64_t one = 1;
+      [[maybe_unused]] ssize_t n = ::write(stop_event.get(), &one, sizeof one);
+      capture.join();
+    }
     if (camera) camera->requestCompleted.disconnect(this);
     if (started) camera->stop();
     requests.clear();
@@ -129,12 +142,61 @@ struct LibcameraSource::Impl {
     r->reuse(lc::Request::ReuseBuffers);
     return camera->queueRequest(r) == 0;
   }
+
+  // Our capture thread: completed requests from the ring; the newest is offered to the loop, the
+  // one it displaces (and any failed one) requeued at once.
+  void capture_loop() {
+    while (true) {
+      pollfd p[2] = {{event.get(), POLLIN, 0}, {stop_event.get(), POLLIN, 0}};
+      if (::poll(p, 2, -1) < 0 && errno != EINTR) return latest.fail();
+      if (p[1].revents) return;
+      if (!(p[0].revents & POLLIN)) continue;
+      uint64_t count = 0;
+      [[maybe_unused]] ssize_t n = ::read(event.get(), &count, sizeof count);
+      std::array<uint32_t, kMaxBuffers> done{};
+      size_t ndone = 0;
+      {
+        std::lock_guard lock(ring_mutex);
+        while (ring_count > 0) {
+          done[ndone++] = ring[ring_head];
+          ring_head = (ring_head + 1) % kMaxBuffers;
+          --ring_count;
+        }
+      }
+      for (size_t i = 0; i < ndone; ++i) {
+        const lc::FrameMetadata& md = requests[done[i]]->buffers().begin()->second->metadata();
+        std::unique_lock lock(stats_mutex);
+        if (have_sequence && md.sequence > last_sequence) stats.dropped += md.sequence - last_sequence - 1;
+        have_sequence = true;
+        last_sequence = md.sequence;
+        if (md.status != lc::FrameMetadata::FrameSuccess) {
+          ++stats.rejected;
+          lock.unlock();
+          if (!requeue(done[i])) return latest.fail();
+          continue;
+        }
+        lock.unlock();
+        completed_at[done[i]] = monotonic_now();
+        const int displaced = latest.offer(static_cast<int>(done[i]));
+        if (displaced >= 0) {
+          {
+            std::lock_guard count_lock(stats_mutex);
+            ++stats.skipped;
+          }
+          if (!requeue(static_cast<uint32_t>(displaced))) return latest.fail();
+        }
+      }
+    }
+  }
 };
 
 LibcameraSource::LibcameraSource(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 LibcameraSource::~LibcameraSource() = default;
 FrameFormat LibcameraSource::format() const { return impl_->format; }
-SourceStats LibcameraSource::stats() const { return impl_->stats; }
+SourceStats LibcameraSource::stats() const {
+  std::lock_guard lock(impl_->stats_mutex);
+  return impl_->stats;
+}
 std::string LibcameraSource::description() const { return impl_->description; }
 
 Result<std::unique_ptr<LibcameraSource>> LibcameraSource::open(const LibcameraConfig& config) {
@@ -206,7 +268,9 @@ Result<std::unique_ptr<LibcameraSource>> LibcameraSource::open(const LibcameraCo
   }
   if (impl->requests.size() > kMaxBuffers) return Error{"libcamera: " + id + ": too many buffers"};
   impl->event.reset(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
-  if (!impl->event) return Error{std::string("eventfd: ") + std::strerror(errno)};
+  impl->stop_event.reset(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  if (!impl->event || !impl->stop_event) return Error{std::string("eventfd: ") + std::strerror(errno)};
+  impl->capture = std::thread([d = impl.get()] { d->capture_loop(); });
   cam.requestCompleted.connect(impl.get(), &Impl::on_completed);
   if (const int r = cam.start(); r != 0) return Error{"libcamera: " + id + ": start: " + std::strerror(-r)};
   impl->started = true;
@@ -219,48 +283,24 @@ Result<std::unique_ptr<LibcameraSource>> LibcameraSource::open(const LibcameraCo
 Grab LibcameraSource::next(std::chrono::milliseconds timeout, Frame& frame) {
   Impl& d = *impl_;
   if (d.held >= 0) {
-    if (!d.requeue(static_cast<uint32_t>(d.held))) {
-      d.config.log("libcamera: " + d.camera->id() + ": cannot requeue a request");
-      ++d.stats.lost;
-      d.held = -1;
-      return Grab::kLost;
-    }
+    if (!d.requeue(static_cast<uint32_t>(d.held))) d.latest.fail();
     d.held = -1;
   }
-  pollfd p{d.event.get(), POLLIN, 0};
-  const int r = ::poll(&p, 1, static_cast<int>(timeout.count()));
-  if (r <= 0) return Grab::kTimeout;
-  uint64_t count = 0;
-  [[maybe_unused]] ssize_t n = ::read(d.event.get(), &count, sizeof count);
-  std::array<uint32_t, kMaxBuffers> done{};
-  size_t ndone = 0;
-  {
-    std::lock_guard lock(d.ring_mutex);
-    while (d.ring_count > 0) {
-      done[ndone++] = d.ring[d.ring_head];
-      d.ring_head = (d.ring_head + 1) % kMaxBuffers;
-      --d.ring_count;
-    }
-  }
   int newest = -1;
-  for (size_t i = 0; i < ndone; ++i) {
-    lc::Request* req = d.requests[done[i]].get();
-    const lc::FrameMetadata& md = req->buffers().begin()->second->metadata();
-    if (d.have_sequence && md.sequence > d.last_sequence) d.stats.dropped += md.sequence - d.last_sequence - 1;
-    d.have_sequence = true;
-    d.last_sequence = md.sequence;
-    if (md.status != lc::FrameMetadata::FrameSuccess) {
-      ++d.stats.rejected;
-      d.requeue(done[i]);
-      continue;
-    }
-    if (newest >= 0) {
-      ++d.stats.skipped;
-      d.requeue(static_cast<uint32_t>(newest));
-    }
-    newest = static_cast<int>(done[i]);
+  switch (d.latest.take(timeout, newest)) {
+    case LatestBuffer::Take::kTimeout: return Grab::kTimeout;
+    case LatestBuffer::Take::kFailed:
+      if (!d.failed_reported) {
+        d.config.log("libcamera: " + d.camera->id() + ": cannot requeue requests; the camera is lost");
+        std::lock_guard lock(d.stats_mutex);
+        ++d.stats.lost;
+        d.failed_reported = true;
+        return Grab::kLost;
+      }
+      std::this_thread::sleep_for(timeout);
+      return Grab::kTimeout;
+    case LatestBuffer::Take::kReady: break;
   }
-  if (newest < 0) return Grab::kTimeout;
   d.held = newest;
   lc::Request* req = d.requests[static_cast<size_t>(newest)].get();
   const lc::FrameMetadata& md = req->buffers().begin()->second->metadata();
@@ -269,10 +309,13 @@ Grab LibcameraSource::next(std::chrono::milliseconds timeout, Frame& frame) {
   frame.data = {d.plane0[static_cast<size_t>(newest)], std::min<size_t>(used, d.format.bytes ? d.format.bytes : used)};
   frame.format = d.format;
   frame.sequence = md.sequence;
-  frame.t_monotonic = monotonic_now();
+  frame.t_monotonic = d.completed_at[static_cast<size_t>(newest)];
   frame.t_driver = std::chrono::nanoseconds(md.timestamp);
   frame.buffer_index = static_cast<uint32_t>(newest);
-  ++d.stats.delivered;
+  {
+    std::lock_guard lock(d.stats_mutex);
+    ++d.stats.delivered;
+  }
   return Grab::kFrame;
 }
 

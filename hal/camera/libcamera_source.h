@@ -2,9 +2,9 @@
 // A camera through libcamera 0.0.3 (libcamera_source.cc is the only file that includes it). At
 // open: the camera manager, one stream configured with a buffer count, its buffers allocated and
 // mapped once, one request per buffer created once. libcamera's completion callback only hands
-// the finished request to the loop (a fixed ring and an eventfd) and returns; the loop takes the
-// newest, requeues the older ones and, at its next call, the one it held (same latest-frame
-// policy as V4L2).
+// the finished request on (a fixed ring and an eventfd) and returns; our capture thread keeps the
+// newest for the loop and requeues the one it displaces (latest_buffer.h, the same latest-frame
+// policy as V4L2); the loop requeues the request it held at its next call.
 #include <chrono>
 #include <memory>
 #include <string>

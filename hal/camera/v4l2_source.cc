@@ -5,9 +5,11 @@
 #include <linux/videodev2.h>
 #include <poll.h>
 #include <sys/ioctl.h>
+#include <sys/eventfd.h>
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <thread>
@@ -77,6 +79,11 @@ V4l2Source::V4l2Source(const V4l2Config& config) : config_(config) {
 
 V4l2Source::~V4l2Source() { stop(); }
 
+SourceStats V4l2Source::stats() const {
+  std::lock_guard lock(stats_mutex_);
+  return stats_;
+}
+
 Result<std::unique_ptr<V4l2Source>> V4l2Source::open(const V4l2Config& config) {
   if (config.buffers < 2) return Error{config.device + ": at least 2 buffers (asked for " + std::to_string(config.buffers) + ")"};
   std::unique_ptr<V4l2Source> src(new V4l2Source(config));
@@ -138,6 +145,9 @@ Status V4l2Source::start() {
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (xioctl(fd, VIDIOC_G_PARM, &parm) == 0 && parm.parm.capture.timeperframe.numerator > 0)
     fps_ = double(parm.parm.capture.timeperframe.denominator) / parm.parm.capture.timeperframe.numerator;
+  // A rate the driver will not give is not fatal (the loop runs at what comes); said once, at setup.
+  if (config_.fps > 0 && fps_ > 0 && std::abs(fps_ - config_.fps) > 0.05 * config_.fps && !lost_)
+    config_.log(dev + ": asked for " + std::to_string(config_.fps) + " fps, the driver gives " + std::to_string(fps_).substr(0, 5));
 
   v4l2_requestbuffers req{};
   req.count = config_.buffers;
@@ -163,10 +173,21 @@ Status V4l2Source::start() {
   if (xioctl(fd, VIDIOC_STREAMON, &type) != 0) return Error{dev + ": VIDIOC_STREAMON: " + errno_text(errno)};
   held_ = -1;
   have_sequence_ = false;
+  meta_.assign(buffers_.size(), Meta{});
+  latest_.reset();
+  capture_errno_ = 0;
+  stop_event_.reset(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  if (!stop_event_) return Error{dev + ": eventfd: " + errno_text(errno)};
+  capture_ = std::thread([this] { capture_loop(); });
   return Status::Ok();
 }
 
 void V4l2Source::stop() {
+  if (capture_.joinable()) {
+    const uint64_t one = 1;
+    [[maybe_unused]] ssize_t n = ::write(stop_event_.get(), &one, sizeof one);
+    capture_.join();
+  }
   if (fd_) {
     int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     xioctl(fd_.get(), VIDIOC_STREAMOFF, &type);
@@ -188,7 +209,10 @@ Grab V4l2Source::lose(const char* what, int err) {
   config_.log(config_.device + " lost (" + what + ": " + errno_text(err) + "); reopening with back-off");
   stop();
   lost_ = true;
-  ++stats_.lost;
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.lost;
+  }
   lost_at_ = monotonic_now();
   backoff_ = config_.reopen_first;
   next_attempt_ = lost_at_ + backoff_;
@@ -210,11 +234,72 @@ Grab V4l2Source::try_reopen(std::chrono::milliseconds timeout) {
     return Grab::kTimeout;
   }
   lost_ = false;
-  ++stats_.reopened;
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.reopened;
+  }
   const double gone_s = std::chrono::duration<double>(monotonic_now() - lost_at_).count();
   config_.log(config_.device + " back after " + std::to_string(attempts_) + " attempt(s), " +
               std::to_string(gone_s).substr(0, std::to_string(gone_s).find('.') + 2) + " s");
   return Grab::kTimeout;
+}
+
+// The capture thread: dequeues each buffer as it is filled, offers it as the newest and requeues
+// the one that displaces; stops on the stop event or when the device fails (the loop hears of it
+// from take() and reports it).
+void V4l2Source::capture_loop() {
+  const int fd = fd_.get();
+  auto failed = [&](const char* what, int err) {
+    capture_what_ = what;
+    capture_errno_ = err ? err : ENODEV;
+    latest_.fail();
+  };
+  while (true) {
+    pollfd p[2] = {{fd, POLLIN, 0}, {stop_event_.get(), POLLIN, 0}};
+    if (::poll(p, 2, -1) < 0) {
+      if (errno == EINTR) continue;
+      return failed("poll", errno);
+    }
+    if (p[1].revents) return;
+    if (p[0].revents & (POLLERR | POLLHUP | POLLNVAL)) return failed("poll", ENODEV);
+    while (true) {
+      v4l2_buffer b{};
+      b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+      b.memory = V4L2_MEMORY_MMAP;
+      if (xioctl(fd, VIDIOC_DQBUF, &b) != 0) {
+        if (errno == EAGAIN) break;
+        if (is_gone(errno)) return failed("VIDIOC_DQBUF", errno);
+        break;  // transient: poll again
+      }
+      const auto now = monotonic_now();
+      std::unique_lock lock(stats_mutex_);
+      // Sequence gaps between consecutive dequeued buffers are what the driver dropped (frames
+      // displaced below were dequeued, so they make no gap).
+      if (have_sequence_ && b.sequence > last_sequence_) stats_.dropped += b.sequence - last_sequence_ - 1;
+      have_sequence_ = true;
+      last_sequence_ = b.sequence;
+      if (b.flags & V4L2_BUF_FLAG_ERROR) {
+        ++stats_.rejected;
+        lock.unlock();
+        if (!queue(b.index)) return failed("VIDIOC_QBUF", errno);
+        continue;
+      }
+      lock.unlock();
+      Meta& m = meta_[b.index];
+      m.sequence = b.sequence;
+      m.bytes = std::min<size_t>(b.bytesused ? b.bytesused : buffers_[b.index].length, buffers_[b.index].length);
+      m.t_monotonic = now;
+      m.t_driver = std::chrono::seconds(b.timestamp.tv_sec) + std::chrono::microseconds(b.timestamp.tv_usec);
+      const int displaced = latest_.offer(static_cast<int>(b.index));
+      if (displaced >= 0) {
+        {
+          std::lock_guard count(stats_mutex_);
+          ++stats_.skipped;
+        }
+        if (!queue(static_cast<uint32_t>(displaced))) return failed("VIDIOC_QBUF", errno);
+      }
+    }
+  }
 }
 
 Grab V4l2Source::next(std::chrono::milliseconds timeout, Frame& frame) {
@@ -222,64 +307,28 @@ Grab V4l2Source::next(std::chrono::milliseconds timeout, Frame& frame) {
     const Grab g = try_reopen(timeout);
     if (lost_) return g;
   }
-  const int fd = fd_.get();
   if (held_ >= 0) {
     if (!queue(static_cast<uint32_t>(held_))) return lose("VIDIOC_QBUF", errno);
     held_ = -1;
   }
-  pollfd p{fd, POLLIN, 0};
-  const int r = ::poll(&p, 1, static_cast<int>(timeout.count()));
-  if (r < 0) return errno == EINTR ? Grab::kTimeout : lose("poll", errno);
-  if (r == 0) return Grab::kTimeout;
-  if (p.revents & (POLLERR | POLLHUP | POLLNVAL)) {
-    // POLLERR alone can also mean "not streaming"; a dequeue tells a lost device apart.
-    v4l2_buffer b{};
-    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    b.memory = V4L2_MEMORY_MMAP;
-    if (xioctl(fd, VIDIOC_DQBUF, &b) != 0) return lose("poll", errno == EAGAIN || errno == EINVAL ? ENODEV : errno);
-    if (!queue(b.index)) return lose("VIDIOC_QBUF", errno);
-    return Grab::kTimeout;
+  int index = -1;
+  switch (latest_.take(timeout, index)) {
+    case LatestBuffer::Take::kTimeout: return Grab::kTimeout;
+    case LatestBuffer::Take::kFailed: return lose(capture_what_.load(), capture_errno_.load());
+    case LatestBuffer::Take::kReady: break;
   }
-  // Take everything ready; the newest stays out, the rest go straight back to the driver.
-  v4l2_buffer newest{};
-  bool have = false;
-  while (true) {
-    v4l2_buffer b{};
-    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    b.memory = V4L2_MEMORY_MMAP;
-    if (xioctl(fd, VIDIOC_DQBUF, &b) != 0) {
-      if (errno == EAGAIN) break;
-      if (is_gone(errno)) return lose("VIDIOC_DQBUF", errno);
-      break;  // a transient error: take what was dequeued
-    }
-    // Sequence gaps between consecutive dequeued buffers are what the driver dropped (frames
-    // skipped by the policy were dequeued, so they are no gap).
-    if (have_sequence_ && b.sequence > last_sequence_) stats_.dropped += b.sequence - last_sequence_ - 1;
-    have_sequence_ = true;
-    last_sequence_ = b.sequence;
-    if (b.flags & V4L2_BUF_FLAG_ERROR) {
-      ++stats_.rejected;
-      if (!queue(b.index)) return lose("VIDIOC_QBUF", errno);
-      continue;
-    }
-    if (have) {
-      ++stats_.skipped;
-      if (!queue(newest.index)) return lose("VIDIOC_QBUF", errno);
-    }
-    newest = b;
-    have = true;
-  }
-  if (!have) return Grab::kTimeout;
-  held_ = static_cast<int>(newest.index);
-  const Mapping& m = buffers_[newest.index];
-  const size_t used = std::min<size_t>(newest.bytesused ? newest.bytesused : m.length, m.length);
-  frame.data = {static_cast<const uint8_t*>(m.addr), used};
+  held_ = index;
+  const Meta& m = meta_[static_cast<size_t>(index)];
+  frame.data = {static_cast<const uint8_t*>(buffers_[static_cast<size_t>(index)].addr), m.bytes};
   frame.format = format_;
-  frame.sequence = newest.sequence;
-  frame.t_monotonic = monotonic_now();
-  frame.t_driver = std::chrono::seconds(newest.timestamp.tv_sec) + std::chrono::microseconds(newest.timestamp.tv_usec);
-  frame.buffer_index = newest.index;
-  ++stats_.delivered;
+  frame.sequence = m.sequence;
+  frame.t_monotonic = m.t_monotonic;
+  frame.t_driver = m.t_driver;
+  frame.buffer_index = static_cast<uint32_t>(index);
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.delivered;
+  }
   return Grab::kFrame;
 }
 

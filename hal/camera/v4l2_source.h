@@ -1,18 +1,23 @@
 #pragma once
-// A V4L2 capture device streamed through mmap buffers. The latest-frame policy: next() takes
-// every buffer the driver has filled, keeps the newest and gives the older ones straight back,
-// so the loop never works on a stale frame and the driver's queue stays full (a slow loop costs
-// skipped frames, not driver drops). A device that goes away (unplug, driver unbound) is reported
-// once, closed, and reopened by path with exponential back-off on later calls.
+// A V4L2 capture device streamed through mmap buffers. The latest-frame policy: a capture thread
+// dequeues every buffer as the driver fills it, keeps the newest for the loop and gives the one
+// it displaces straight back (latest_buffer.h), so the loop never works on a stale frame and the
+// driver's queue stays full however slow the loop is (a slow loop costs skipped frames, not
+// driver drops). A device that goes away (unplug, driver unbound) is reported once, closed, and
+// reopened by path with exponential back-off on later calls to next().
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/result.h"
 #include "common/unique_fd.h"
 #include "hal/camera/frame_source.h"
+#include "hal/camera/latest_buffer.h"
 
 namespace dfgap::camera {
 
@@ -47,7 +52,7 @@ class V4l2Source : public FrameSource {
 
   FrameFormat format() const override { return format_; }
   Grab next(std::chrono::milliseconds timeout, Frame& frame) override;
-  SourceStats stats() const override { return stats_; }
+  SourceStats stats() const override;
   std::string description() const override { return description_; }
   double fps() const { return fps_; }  // the rate the driver accepted (0: unknown)
   size_t buffer_count() const { return buffers_.size(); }
@@ -62,26 +67,40 @@ class V4l2Source : public FrameSource {
     Mapping& operator=(Mapping&&) = delete;
     ~Mapping();
   };
+  // What the capture thread saw of each buffer when it dequeued it.
+  struct Meta {
+    uint64_t sequence = 0;
+    size_t bytes = 0;
+    std::chrono::nanoseconds t_monotonic{}, t_driver{};
+  };
   explicit V4l2Source(const V4l2Config& config);
-  Status start();  // open, negotiate, map, queue, stream on
-  void stop();     // stream off, unmap, close
+  Status start();  // open, negotiate, map, queue, stream on, capture thread
+  void stop();     // capture thread joined, stream off, unmap, close
+  void capture_loop();
   Grab lose(const char* what, int err);
   Grab try_reopen(std::chrono::milliseconds timeout);
   bool queue(uint32_t index);
 
   V4l2Config config_;
   UniqueFd fd_;
+  UniqueFd stop_event_;  // wakes the capture thread to end
   std::vector<Mapping> buffers_;
+  std::vector<Meta> meta_;  // per buffer, written before offer(), read after take()
   FrameFormat format_;
   std::string description_;
   double fps_ = 0;
+  LatestBuffer latest_;
+  std::thread capture_;
+  std::atomic<int> capture_errno_{0};  // why the capture thread stopped
+  std::atomic<const char*> capture_what_{""};
   int held_ = -1;  // the buffer the loop holds, queued again at the next call
-  bool have_sequence_ = false;
-  uint64_t last_sequence_ = 0;
+  bool have_sequence_ = false;  // capture thread's
+  uint64_t last_sequence_ = 0;  // capture thread's
   bool lost_ = false;
   std::chrono::nanoseconds lost_at_{}, next_attempt_{};
   std::chrono::milliseconds backoff_{};
   uint64_t attempts_ = 0;
+  mutable std::mutex stats_mutex_;
   SourceStats stats_;
 };
 

@@ -1,15 +1,19 @@
 #!/usr/bin/env bash
 # The emulated-machine harness: boots this machine's Debian kernel under qemu (TCG) with a small
 # busybox initramfs and runs one guest test from tests/hil/guest/ against real kernel drivers
-# (gpio-sim, built out of tree). Usage:
+# (Debian's vivid and configfs; gpio-sim, irq_sim and vimc built out of tree). Usage:
 #
-#   tests/hil/hil.sh TEST [BINARY...]
+#   tests/hil/hil.sh TEST [--copy PATH]... [BINARY...]
 #
 # BINARY files (and the shared libraries ldd names for them) are copied into the guest's
-# /hil/bin. Exit status: 0 PASS, 1 FAIL, 77 when this machine cannot run it at all (printed).
-# Slow inputs are built once and cached by content hash under $DFGAP_HIL_CACHE (default
-# ~/.cache/dfgap/hil, outside the checkout so that clean clones on one machine share it): the
-# uncompressed kernel, the modules, the base initramfs. Facts behind the choices: ../shared/design/hil.md.
+# /hil/bin; a --copy PATH (a file, or a shared object or program whose libraries come along) goes
+# to the same path in the guest (libcamera's IPA modules and their data). Every module lives in
+# the guest's /lib/modules/<version> with a modules.dep, so guest tests load what they need with
+# modprobe (and can rmmod and modprobe again). Exit status: 0 PASS, 1 FAIL, 77 when this machine
+# cannot run it at all (printed). Slow inputs are built once and cached by content hash under
+# $DFGAP_HIL_CACHE (default ~/.cache/dfgap/hil, outside the checkout so that clean clones on one
+# machine share it): the kernel sources needed, the uncompressed kernel, the out-of-tree modules,
+# the base initramfs (one, with every module). Facts behind the choices: ../shared/design/hil.md.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -26,7 +30,7 @@ t_start=$(now)
 
 # What only the machine decides (not a missing package, which is a setup failure).
 [ "$(uname -m)" = x86_64 ] || skip "the harness boots an x86-64 kernel; this machine is $(uname -m)"
-for tool in qemu-system-x86_64 busybox cpio make gcc xz ldd sha256sum flock awk; do
+for tool in qemu-system-x86_64 busybox cpio make gcc xz ldd sha256sum flock awk depmod modinfo; do
   command -v "$tool" >/dev/null || fail "missing $tool: run deploy/setup.sh"
 done
 kver=$(ls /boot/vmlinuz-* 2>/dev/null | sed 's|.*/vmlinuz-||' | sort -V | tail -1)
@@ -47,16 +51,21 @@ source_key=$(grep -h -m1 "  ${source_tar#/}\$" /var/lib/dpkg/info/*.md5sums 2>/d
 [ -n "$source_key" ] || source_key=$(sha256sum "$source_tar" | cut -d' ' -f1)
 
 # 1. The few source files needed, in one pass over the tarball (--occurrence stops reading once
-#    all are found): extract-vmlinux, gpio-sim and irq_sim.
+#    all are found): extract-vmlinux, gpio-sim and irq_sim, vimc.
+vimc_files="vimc-capture.c vimc-common.c vimc-common.h vimc-core.c vimc-debayer.c vimc-lens.c vimc-scaler.c
+  vimc-sensor.c vimc-streamer.c vimc-streamer.h"
 sdir=$cache/src-$(echo "$source_key" | cut -c1-16)
-if [ ! -f "$sdir/irq_sim.c" ]; then
+if [ ! -f "$sdir/irq_sim.c" ] || [ ! -f "$sdir/vimc/vimc-streamer.h" ]; then
   t=$(now)
   tmp=$(mktemp -d "$cache/tmp.XXXXXX")
+  vimc_dir=$source_dir/drivers/media/test-drivers/vimc
   tar -xJf "$source_tar" -C "$tmp" --occurrence "$source_dir/scripts/extract-vmlinux" \
-    "$source_dir/drivers/gpio/gpio-sim.c" "$source_dir/drivers/gpio/gpiolib.h" "$source_dir/kernel/irq/irq_sim.c"
-  mkdir -p "$tmp/src"
+    "$source_dir/drivers/gpio/gpio-sim.c" "$source_dir/drivers/gpio/gpiolib.h" "$source_dir/kernel/irq/irq_sim.c" \
+    $(for f in $vimc_files; do echo "$vimc_dir/$f"; done) || fail "$source_tar lacks a file the harness needs"
+  mkdir -p "$tmp/src/vimc"
   mv "$tmp/$source_dir/scripts/extract-vmlinux" "$tmp/$source_dir/drivers/gpio/gpio-sim.c" \
      "$tmp/$source_dir/drivers/gpio/gpiolib.h" "$tmp/$source_dir/kernel/irq/irq_sim.c" "$tmp/src/"
+  for f in $vimc_files; do mv "$tmp/$vimc_dir/$f" "$tmp/src/vimc/"; done
   rm -rf "$sdir" && mv "$tmp/src" "$sdir" && rm -rf "$tmp"
   echo "hil: sources taken from $source_tar in $(since "$t") s"
 fi
@@ -73,37 +82,61 @@ if [ ! -f "$kdir/vmlinux" ]; then
 fi
 
 # 3. The out-of-tree modules, against the installed headers.
-mdir=$cache/modules-$(hash_of "$sdir/gpio-sim.c" "$sdir/irq_sim.c" "$sdir/gpiolib.h" "$headers/Module.symvers" \
-  "$here/modules/Kbuild" "$0")
-if [ ! -f "$mdir/gpio-sim.ko" ]; then
+mdir=$cache/modules-$(hash_of "$sdir/gpio-sim.c" "$sdir/irq_sim.c" "$sdir/gpiolib.h" "$sdir"/vimc/* \
+  "$headers/Module.symvers" "$here/modules/Kbuild" "$here/modules/vimc.Kbuild" "$0")
+if [ ! -f "$mdir/vimc.ko" ]; then
   t=$(now)
   tmp=$(mktemp -d "$cache/tmp.XXXXXX")
-  mkdir "$tmp/build"
+  mkdir -p "$tmp/build/vimc"
   cp "$sdir/gpio-sim.c" "$sdir/gpiolib.h" "$sdir/irq_sim.c" "$here/modules/Kbuild" "$tmp/build/"
+  cp "$sdir"/vimc/* "$tmp/build/vimc/" && cp "$here/modules/vimc.Kbuild" "$tmp/build/vimc/Kbuild"
   # irq_sim is built in or absent in distribution kernels: as a module it may not use
   # irq_to_desc(); generic_handle_irq() does the same for it. And it needs a licence line.
   sed -i 's/handle_simple_irq(irq_to_desc(irqnum));/generic_handle_irq(irqnum);/' "$tmp/build/irq_sim.c"
   grep -q 'generic_handle_irq(irqnum)' "$tmp/build/irq_sim.c" || fail "irq_sim.c: the irq_to_desc patch no longer applies"
   printf '#include <linux/module.h>\nMODULE_LICENSE("GPL");\n' >> "$tmp/build/irq_sim.c"
   make -s -j"$(nproc)" -C "$headers" M="$tmp/build" modules > "$tmp/build.log" 2>&1 ||
-    { cat "$tmp/build.log"; fail "building gpio-sim out of tree failed"; }
-  mkdir -p "$mdir" && cp "$tmp/build/irq_sim.ko" "$tmp/build/gpio-sim.ko" "$mdir/" && rm -rf "$tmp"
-  echo "hil: gpio-sim and irq_sim built in $(since "$t") s"
+    { cat "$tmp/build.log"; fail "building gpio-sim, irq_sim and vimc out of tree failed"; }
+  mkdir -p "$mdir" && cp "$tmp/build/irq_sim.ko" "$tmp/build/gpio-sim.ko" "$tmp/build/vimc/vimc.ko" "$mdir/" && rm -rf "$tmp"
+  echo "hil: gpio-sim, irq_sim and vimc built in $(since "$t") s"
 fi
 
-# 4. The base initramfs: busybox, the modules in load order, PID 1.
-configfs=/lib/modules/$kver/kernel/fs/configfs/configfs.ko
-[ -f "$configfs" ] || configfs=""  # built in on some kernels
-base=$cache/base-$(hash_of /bin/busybox "$mdir/gpio-sim.ko" "$mdir/irq_sim.ko" ${configfs:+"$configfs"} "$here/init").cpio
+# 4. The base initramfs: busybox, PID 1, and every module in /lib/modules/<version>: ours under
+#    extra/, and from this machine's kernel the ones the tests name (vivid) and all that any of
+#    them needs (modules.dep), decompressed; depmod writes the guest's modules.dep.
+host_modules="configfs vivid"
+moddir=/lib/modules/$kver
+norm() { echo "$1" | tr _ -; }
+# The host path (relative to $moddir) of a module by name, from modules.dep.
+module_path() {
+  awk -F: -v want="$(norm "$1")" '{ n = $1; sub(/.*\//, "", n); sub(/\.ko(\.xz|\.zst|\.gz)?$/, "", n);
+    gsub(/_/, "-", n); if (n == want) { print $1; exit } }' "$moddir/modules.dep"
+}
+wanted=$host_modules
+for ko in "$mdir"/*.ko; do wanted="$wanted $(modinfo -F depends "$ko" | tr , ' ')"; done
+host_paths=""
+for m in $wanted; do
+  case " irq-sim gpio-sim vimc " in *" $(norm "$m") "*) continue ;; esac  # ours
+  p=$(module_path "$m")
+  [ -n "$p" ] || { [ "$m" = configfs ] && continue; fail "module $m not in $moddir/modules.dep"; }  # configfs may be built in
+  host_paths="$host_paths $p $(grep -m1 "^$p:" "$moddir/modules.dep" | cut -d: -f2)"
+done
+host_paths=$(printf '%s\n' $host_paths | sort -u)
+base=$cache/base-$(hash_of /bin/busybox "$mdir"/*.ko $(for p in $host_paths; do echo "$moddir/$p"; done) "$here/init").cpio
 if [ ! -f "$base" ]; then
   tmp=$(mktemp -d "$cache/tmp.XXXXXX")
-  mkdir -p "$tmp/root/bin" "$tmp/root/hil/modules" "$tmp/root/dev" "$tmp/root/proc" "$tmp/root/sys"
+  mkdir -p "$tmp/root/bin" "$tmp/root/dev" "$tmp/root/proc" "$tmp/root/sys" "$tmp/root$moddir/extra"
   cp /bin/busybox "$tmp/root/bin/busybox"
   cp "$here/init" "$tmp/root/init"
-  order=""
-  if [ -n "$configfs" ]; then cp "$configfs" "$tmp/root/hil/modules/"; order="configfs"; fi
-  cp "$mdir/irq_sim.ko" "$mdir/gpio-sim.ko" "$tmp/root/hil/modules/"
-  printf '%s\n' $order irq_sim gpio-sim > "$tmp/root/hil/modules.order"
+  cp "$mdir"/*.ko "$tmp/root$moddir/extra/"
+  for p in $host_paths; do
+    dest=$tmp/root$moddir/${p%.xz}
+    mkdir -p "$(dirname "$dest")"
+    case "$p" in *.xz) xz -dc "$moddir/$p" > "$dest" ;; *) cp "$moddir/$p" "$dest" ;; esac
+  done
+  cp "$moddir/modules.builtin" "$moddir/modules.builtin.modinfo" "$tmp/root$moddir/" 2>/dev/null || true
+  : > "$tmp/root$moddir/modules.order"
+  depmod -b "$tmp/root" "$kver" || fail "depmod for the guest's modules failed"
   (cd "$tmp/root" && find . | cpio -o -H newc --quiet) > "$tmp/base.cpio"
   mv "$tmp/base.cpio" "$base" && rm -rf "$tmp"
 fi
@@ -118,14 +151,28 @@ run=$(mktemp -d)
 trap 'rm -rf "$run"' EXIT
 mkdir -p "$run/root/hil/bin" "$run/root/hil/tests"
 cp "$here"/guest/*.sh "$run/root/hil/tests/"
-for bin in "$@"; do
-  bin=$(command -v "$bin" || echo "$bin")  # a bare name is looked up on PATH
-  [ -x "$bin" ] || fail "not an executable: $bin"
-  cp "$bin" "$run/root/hil/bin/"
-  for lib in $(ldd "$bin" | grep -o '/[^ ]*'); do
+with_libraries() {  # FILE: its shared libraries into the guest at their paths
+  ldd "$1" >/dev/null 2>&1 || return 0  # not dynamic
+  for lib in $(ldd "$1" | grep -o '/[^ ]*'); do
     mkdir -p "$run/root$(dirname "$lib")"
     cp -L "$lib" "$run/root$lib"
   done
+}
+while [ $# -gt 0 ]; do
+  if [ "$1" = --copy ]; then
+    src=${2:?--copy needs a path}
+    shift 2
+    [ -e "$src" ] || fail "--copy: no $src"
+    mkdir -p "$run/root$(dirname "$src")"
+    cp -L "$src" "$run/root$src"
+    with_libraries "$src"
+    continue
+  fi
+  bin=$(command -v "$1" || echo "$1")  # a bare name is looked up on PATH
+  shift
+  [ -x "$bin" ] || fail "not an executable: $bin"
+  cp "$bin" "$run/root/hil/bin/"
+  with_libraries "$bin"
 done
 (cd "$run/root" && find . | cpio -o -H newc --quiet) > "$run/app.cpio"
 cat "$base" "$run/app.cpio" > "$run/initrd.cpio"  # the kernel unpacks concatenated archives in turn

@@ -2,6 +2,7 @@
 # The sim side makes trigger edges (pull-up / pull-down on the input) and reads the outputs;
 # mbpoll reads and acknowledges over Modbus TCP on the guest's loopback. Prints HIL-MEASURE lines.
 set -eu
+modprobe gpio-sim  # and what it needs: configfs, irq_sim
 cfg=/sys/kernel/config
 mount -t configfs none "$cfg"
 d=$cfg/gpio-sim/dfgap
