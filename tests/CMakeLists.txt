@@ -40,10 +40,11 @@ set_tests_properties(plc_modbus_rtu PROPERTIES TIMEOUT 300
 # GPIO against the kernel's gpio-sim driver in an emulated machine (tests/hil/hil.sh): a trigger
 # edge from the sim side gives a result-valid edge the sim side reads. Skips (exit 77, reason
 # printed) only where the machine cannot boot the x86-64 guest; the kernel, the out-of-tree
-# modules and the base initramfs are cached under ~/.cache/dfgap/hil.
+# modules and the base initramfs are cached under ~/.cache/dfgap/hil. The emulated-machine tests
+# take turns (RESOURCE_LOCK): each guest has two CPUs, and their timing checks want them.
 add_test(NAME hil_gpio_sim
          COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh gpio_sim $<TARGET_FILE:dfgap-plc-demo> mbpoll)
-set_tests_properties(hil_gpio_sim PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77)
+set_tests_properties(hil_gpio_sim PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
 
 # docs/modbus.md's worked example, run against dfgap-plc-demo: the document prints what mbpoll prints.
 add_test(NAME plc_docs_example
@@ -61,11 +62,11 @@ target_link_libraries(dfgap-camera-check PRIVATE dfgap_camera CLI11::CLI11)
 add_test(NAME hil_camera_v4l2
          COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh camera_v4l2 $<TARGET_FILE:dfgap-camera-check>
                  $<TARGET_FILE:dfgap-camera>)
-set_tests_properties(hil_camera_v4l2 PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77)
+set_tests_properties(hil_camera_v4l2 PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
 pkg_get_variable(LIBCAMERA_LIBDIR libcamera libdir)
 add_test(NAME hil_camera_libcamera
          COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh camera_libcamera
                  --copy ${LIBCAMERA_LIBDIR}/libcamera/ipa_vimc.so --copy ${LIBCAMERA_LIBDIR}/libcamera/ipa_vimc.so.sign
                  --copy ${LIBCAMERA_LIBDIR}/libcamera/vimc_ipa_proxy --copy /usr/share/libcamera/ipa/vimc/vimc.conf
                  $<TARGET_FILE:dfgap-camera-check>)
-set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77)
+set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)

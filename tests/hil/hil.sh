@@ -142,21 +142,21 @@ if [ ! -f "$base" ]; then
 fi
 # Older entries (another kernel, an edited recipe) are dropped.
 for old in "$cache"/src-* "$cache"/kernel-* "$cache"/modules-* "$cache"/base-*.cpio "$cache"/tmp.*; do
-  case "$old" in "$sdir" | "$kdir" | "$mdir" | "$base") ;; *) rm -rf "$old" ;; esac
+  case "$old" in "$sdir" | "$kdir" | "$mdir" | "$base") ;; *) rm -rf "$old" ;; esac  # libs-*: below
 done
 exec 9>&-
 
-# 5. This run's files (small, rebuilt every time): the binaries, their libraries, the guest tests.
+# 5. This run's files: the binaries and the guest tests (small, packed every time), and the
+#    shared libraries they and the --copy files need, packed once per set of libraries (cached by
+#    paths and contents; OpenCV alone brings some 200 MB) and kept for a week since last use.
 run=$(mktemp -d)
 trap 'rm -rf "$run"' EXIT
 mkdir -p "$run/root/hil/bin" "$run/root/hil/tests"
 cp "$here"/guest/*.sh "$run/root/hil/tests/"
-with_libraries() {  # FILE: its shared libraries into the guest at their paths
+libs=""
+with_libraries() {  # FILE: its shared libraries go into the guest at their paths
   ldd "$1" >/dev/null 2>&1 || return 0  # not dynamic
-  for lib in $(ldd "$1" | grep -o '/[^ ]*'); do
-    mkdir -p "$run/root$(dirname "$lib")"
-    cp -L "$lib" "$run/root$lib"
-  done
+  libs="$libs $(ldd "$1" | grep -o '/[^ ]*' | tr '\n' ' ')"
 }
 while [ $# -gt 0 ]; do
   if [ "$1" = --copy ]; then
@@ -174,8 +174,25 @@ while [ $# -gt 0 ]; do
   cp "$bin" "$run/root/hil/bin/"
   with_libraries "$bin"
 done
+libs=$(printf '%s\n' $libs | sort -u)
+libcpio=$cache/libs-$({ printf '%s\n' $libs; [ -z "$libs" ] || sha256sum -- $(readlink -f $libs); } | sha256sum | cut -c1-16).cpio
+if [ ! -f "$libcpio" ]; then
+  exec 9>"$cache/.lock"
+  flock 9
+  tmp=$(mktemp -d "$cache/tmp.XXXXXX")
+  mkdir -p "$tmp/root"
+  for lib in $libs; do
+    mkdir -p "$tmp/root$(dirname "$lib")"
+    cp -L "$lib" "$tmp/root$lib"
+  done
+  (cd "$tmp/root" && find . | cpio -o -H newc --quiet) > "$tmp/libs.cpio"
+  mv "$tmp/libs.cpio" "$libcpio" && rm -rf "$tmp"
+  exec 9>&-
+fi
+touch "$libcpio"
+find "$cache" -maxdepth 1 -name 'libs-*.cpio' -mtime +7 -delete
 (cd "$run/root" && find . | cpio -o -H newc --quiet) > "$run/app.cpio"
-cat "$base" "$run/app.cpio" > "$run/initrd.cpio"  # the kernel unpacks concatenated archives in turn
+cat "$base" "$libcpio" "$run/app.cpio" > "$run/initrd.cpio"  # the kernel unpacks concatenated archives in turn
 
 # 6. Boot under TCG (the nested /dev/kvm here does not run stock kernels) and read the verdict.
 t_boot=$(now)
