@@ -15,6 +15,18 @@ Result<std::unique_ptr<FrameSource>> upcast(Result<std::unique_ptr<T>> r) {
   return std::unique_ptr<FrameSource>(std::move(*r));
 }
 
+// The fields every camera configuration shares.
+template <class Config>
+Config camera_config(const SourceOptions& o) {
+  Config c;
+  c.width = o.width;
+  c.height = o.height;
+  c.format = o.format;
+  c.buffers = o.buffers;
+  c.log = o.log;
+  return c;
+}
+
 }  // namespace
 
 Result<std::unique_ptr<FrameSource>> open_source(const std::string& spec, const SourceOptions& o) {
@@ -22,24 +34,14 @@ Result<std::unique_ptr<FrameSource>> open_source(const std::string& spec, const 
   const std::string kind = spec.substr(0, colon);
   const std::string arg = colon == std::string::npos ? "" : spec.substr(colon + 1);
   if (kind == "v4l2") {
-    V4l2Config c;
+    auto c = camera_config<V4l2Config>(o);
     c.device = arg.empty() ? "/dev/video0" : arg;
-    c.width = o.width;
-    c.height = o.height;
-    c.format = o.format;
     c.fps = o.fps;
-    c.buffers = o.buffers;
-    c.log = o.log;
     return upcast(V4l2Source::open(c));
   }
   if (kind == "libcamera") {
-    LibcameraConfig c;
+    auto c = camera_config<LibcameraConfig>(o);
     c.camera_id = arg;
-    c.width = o.width;
-    c.height = o.height;
-    c.format = o.format;
-    c.buffers = o.buffers;
-    c.log = o.log;
     return upcast(LibcameraSource::open(c));
   }
   if (kind == "replay") {

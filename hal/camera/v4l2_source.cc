@@ -197,6 +197,18 @@ void V4l2Source::stop() {
   held_ = -1;
 }
 
+int V4l2Source::driver_buffers() const {
+  int n = 0;
+  for (uint32_t i = 0; fd_ && i < buffers_.size(); ++i) {
+    v4l2_buffer b{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    b.index = i;
+    if (xioctl(fd_.get(), VIDIOC_QUERYBUF, &b) == 0 && (b.flags & V4L2_BUF_FLAG_QUEUED)) ++n;
+  }
+  return n;
+}
+
 bool V4l2Source::queue(uint32_t index) {
   v4l2_buffer b{};
   b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;

@@ -56,6 +56,10 @@ class V4l2Source : public FrameSource {
   std::string description() const override { return description_; }
   double fps() const { return fps_; }  // the rate the driver accepted (0: unknown)
   size_t buffer_count() const { return buffers_.size(); }
+  // Buffers queued for the driver to fill now (not the filled ones waiting to be dequeued): a
+  // diagnostic of the latest-frame policy, which keeps this at buffer_count() - 2 while the loop
+  // holds a frame and another waits for it.
+  int driver_buffers() const;
 
  private:
   struct Mapping {

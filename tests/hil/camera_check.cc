@@ -7,6 +7,7 @@
 //   libcamera N frames through libcamera: size, sequence, not a blank image
 #include <cstdio>
 #include <cmath>
+#include <climits>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -56,7 +57,7 @@ struct Args {
   std::string device = "/dev/video0", size = "640x480", format = "YUYV";
   uint32_t fps = 30, frames = 30, buffers = 4;
   int consumer_ms = 300, seconds = 120;
-  double expect_fps = 0;  // stream: the rate the driver must accept and the timestamps show (+-25%)
+  double expect_fps = 0;  // stream: the rate the driver must accept and its frame clock show (+-10%)
 };
 
 Result<std::unique_ptr<V4l2Source>> open_v4l2(const Args& a, LogFn log) {
@@ -129,16 +130,21 @@ int stream(const Args& a) {
   if (a.expect_fps > 0) {
     CHECK(std::abs((*src)->fps() - a.expect_fps) < 0.01 * a.expect_fps, "driver accepted %.2f fps, expected %.2f",
           (*src)->fps(), a.expect_fps);
-    const double measured = span > 0 ? (got - 1) * 1000.0 / span : 0.0;
-    CHECK(std::abs(measured - a.expect_fps) < 0.25 * a.expect_fps, "timestamps show %.1f fps, expected %.1f",
-          measured, a.expect_fps);
+    // The driver's frame clock: sequence numbers per second of its timestamps. Under emulation
+    // on a loaded host vivid drops frames (sequence gaps), so frames delivered per second say
+    // how busy the host was; the clock says which rate was set.
+    const double clock = span > 0 ? static_cast<double>(last.sequence - first.sequence) * 1000.0 / span : 0.0;
+    std::printf("HIL-MEASURE v4l2 %s %s frame clock %.1f fps (asked %.1f)\n", a.format.c_str(), a.size.c_str(), clock,
+                a.expect_fps);
+    CHECK(std::abs(clock - a.expect_fps) < 0.1 * a.expect_fps, "frame clock %.1f fps, expected %.1f", clock,
+          a.expect_fps);
   }
   return failures ? 1 : 0;
 }
 
 // A consumer slower than the camera: every frame it receives must be the newest (younger than
-// half its own period), and the driver's queue must have stayed full (frames skipped by us, not
-// dropped by the driver for want of buffers).
+// half its own period), and while it works all buffers but the one the loop has and the one
+// waiting for it must stay queued for the driver to fill (its queue kept full).
 int latest(const Args& a) {
   auto src = open_v4l2(a, stderr_log());
   if (!src) return std::printf("CHECK FAILED: %s\n", src.error().message.c_str()), 1;
@@ -148,6 +154,7 @@ int latest(const Args& a) {
   double worst_age = 0;
   uint64_t prev_seq = 0;
   uint64_t min_step = UINT64_MAX;
+  int min_driver = INT32_MAX;
   for (uint32_t i = 0; i < a.frames; ++i) {
     if ((*src)->next(milliseconds(5000), f) != Grab::kFrame) {
       CHECK(false, "no frame within 5 s");
@@ -163,17 +170,23 @@ int latest(const Args& a) {
     }
     prev_seq = f.sequence;
     std::this_thread::sleep_for(milliseconds(a.consumer_ms));  // the slow processing
+    // A buffer between dequeue and requeue is momentarily out: the best of three looks.
+    int held_by_driver = 0;
+    for (int look = 0; look < 3; ++look, std::this_thread::sleep_for(milliseconds(1)))
+      held_by_driver = std::max(held_by_driver, (*src)->driver_buffers());
+    min_driver = std::min(min_driver, held_by_driver);
   }
   const SourceStats st = (*src)->stats();
   std::printf("HIL-MEASURE v4l2 latest-frame, consumer %d ms per frame: worst age %.1f ms, sequence step >= %llu, "
-              "skipped %llu, dropped by the driver %llu, delivered %llu\n",
+              "skipped %llu, dropped by the driver %llu, delivered %llu, queued for the driver >= %d of %zu buffers\n",
               a.consumer_ms, worst_age, (unsigned long long)min_step, (unsigned long long)st.skipped,
-              (unsigned long long)st.dropped, (unsigned long long)st.delivered);
+              (unsigned long long)st.dropped, (unsigned long long)st.delivered, min_driver, (*src)->buffer_count());
   CHECK(st.skipped > 0, "no frame skipped: the consumer saw every frame, so it saw stale ones");
   CHECK(min_step >= 2, "consecutive deliveries only %llu apart in sequence", (unsigned long long)min_step);
-  // Each iteration the driver had at least buffers-1 queued: it drops only when it overruns them.
-  CHECK(st.dropped <= st.skipped / 4, "the driver dropped %llu frames: its queue ran empty",
-        (unsigned long long)st.dropped);
+  // (vivid's own frame clock skips sequence numbers when the emulated CPU falls behind, so its
+  // drops are printed, not checked; the queue itself is.)
+  CHECK(min_driver >= static_cast<int>((*src)->buffer_count()) - 2, "only %d of %zu buffers queued for the driver",
+        min_driver, (*src)->buffer_count());
   return failures ? 1 : 0;
 }
 

@@ -16,7 +16,7 @@ dfgap-camera list
 # (drivers/media/test-drivers/vivid/vivid-vid-cap.c: webcam_intervals): 640x480 runs at the
 # rate it accepts for 30, and the rate itself is checked at 640x360.
 echo "-- YUYV 640x480"
-dfgap-camera-check stream --device "$dev" --format YUYV --size 640x480 --fps 30 --frames 30
+dfgap-camera-check stream --device "$dev" --format YUYV --size 640x480 --fps 30 --frames 30 --expect-fps 25
 echo "-- NV12 640x480"
 dfgap-camera-check stream --device "$dev" --format NV12 --size 640x480 --fps 30 --frames 30
 echo "-- YUYV 640x360 at 30 fps"
