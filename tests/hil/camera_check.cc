@@ -151,7 +151,7 @@ int latest(const Args& a) {
   auto conv = RgbConverter::create();
   std::vector<uint8_t> rgb(rgb_bytes((*src)->format()));
   Frame f;
-  double worst_age = 0;
+  double worst_age = 0, worst_driver_age = -1e9;
   uint64_t prev_seq = 0;
   uint64_t min_step = UINT64_MAX;
   int min_driver = INT32_MAX;
@@ -160,10 +160,15 @@ int latest(const Args& a) {
       CHECK(false, "no frame within 5 s");
       break;
     }
-    const double age = ms_of(monotonic_now() - f.t_driver);
+    // Age since the capture thread took it from the driver (our clock; vivid stamps the nominal
+    // time of its frame clock, which under emulation can run ahead of or behind the real one).
+    const auto now = monotonic_now();
+    const double age = ms_of(now - f.t_monotonic);
+    const double driver_age = ms_of(now - f.t_driver);
     check_frame(f, a, **conv, rgb, true);
     if (i >= 2) {  // after the start-up frames
       worst_age = std::max(worst_age, age);
+      worst_driver_age = std::max(worst_driver_age, driver_age);
       min_step = std::min(min_step, f.sequence - prev_seq);
       CHECK(age < a.consumer_ms / 2.0, "frame %llu is %.1f ms old when handed out (consumer period %d ms)",
             (unsigned long long)f.sequence, age, a.consumer_ms);
@@ -177,9 +182,9 @@ int latest(const Args& a) {
     min_driver = std::min(min_driver, held_by_driver);
   }
   const SourceStats st = (*src)->stats();
-  std::printf("HIL-MEASURE v4l2 latest-frame, consumer %d ms per frame: worst age %.1f ms, sequence step >= %llu, "
+  std::printf("HIL-MEASURE v4l2 latest-frame, consumer %d ms per frame: worst age %.1f ms (by the driver's timestamp %.1f ms), sequence step >= %llu, "
               "skipped %llu, dropped by the driver %llu, delivered %llu, queued for the driver >= %d of %zu buffers\n",
-              a.consumer_ms, worst_age, (unsigned long long)min_step, (unsigned long long)st.skipped,
+              a.consumer_ms, worst_age, worst_driver_age, (unsigned long long)min_step, (unsigned long long)st.skipped,
               (unsigned long long)st.dropped, (unsigned long long)st.delivered, min_driver, (*src)->buffer_count());
   CHECK(st.skipped > 0, "no frame skipped: the consumer saw every frame, so it saw stale ones");
   CHECK(min_step >= 2, "consecutive deliveries only %llu apart in sequence", (unsigned long long)min_step);

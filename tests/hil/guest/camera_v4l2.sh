@@ -22,6 +22,16 @@ dfgap-camera-check stream --device "$dev" --format NV12 --size 640x480 --fps 30 
 echo "-- YUYV 640x360 at 30 fps"
 dfgap-camera-check stream --device "$dev" --format YUYV --size 640x360 --fps 30 --frames 30 --expect-fps 30
 
+echo "-- UYVY and RGB24 640x480"
+dfgap-camera-check stream --device "$dev" --format UYVY --size 640x480 --fps 30 --frames 10
+dfgap-camera-check stream --device "$dev" --format RGB24 --size 640x480 --fps 30 --frames 10
+echo "-- opened through a /dev/v4l/by-id/ link (there is no udev here to make one)"
+mkdir -p /dev/v4l/by-id
+ln -s ../../video0 /dev/v4l/by-id/platform-vivid-video-index0
+dfgap-camera-check stream --device /dev/v4l/by-id/platform-vivid-video-index0 --format YUYV --size 640x480 --frames 5 \
+  | tee /tmp/by-id.log
+grep -q "by-id/platform-vivid-video-index0 (/dev/video0): vivid" /tmp/by-id.log
+
 echo "-- latest frame under a consumer taking 300 ms a frame"
 dfgap-camera-check latest --device "$dev" --format YUYV --size 640x480 --fps 30 --frames 8 --consumer-ms 300
 
