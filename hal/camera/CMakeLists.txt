@@ -11,3 +11,7 @@ target_link_libraries(dfgap_camera PUBLIC dfgap_common opencv_core opencv_imgpro
 dfgap_test(camera_test frame_test.cc recording_format_test.cc recorder_test.cc replay_source_test.cc
            rgb_conversion_test.cc latest_buffer_test.cc)
 target_link_libraries(camera_test PRIVATE dfgap_camera)
+
+# Its own binary: it interposes malloc for the whole process.
+dfgap_test(camera_no_allocation_test no_allocation_test.cc)
+target_link_libraries(camera_no_allocation_test PRIVATE dfgap_camera)

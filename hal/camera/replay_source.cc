@@ -213,7 +213,7 @@ Status ReplaySource::index_images(const std::vector<std::filesystem::path>& imag
 }
 
 bool ReplaySource::read_entry(const Entry& e, Frame& frame) {
-  const std::string& name = paths_[e.file].string();
+  const std::string& name = paths_[e.file].native();  // a reference: no copy per frame
   if (images_) {
     UniqueFd fd(::open(name.c_str(), O_RDONLY | O_CLOEXEC));
     struct stat st {};

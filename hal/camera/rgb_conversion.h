@@ -1,7 +1,8 @@
 #pragma once
 // Any frame the sources deliver -> packed 8-bit RGB (R, G, B per pixel, width * 3 per line) in a
 // caller's buffer (a pooled one, sized once). YUV and BGR go through OpenCV, MJPEG through
-// libjpeg-turbo's TurboJPEG API (decoded straight into the buffer, no per-frame allocation);
+// libjpeg-turbo's TurboJPEG API (decoded straight into the buffer; its memory manager mallocs a
+// few pools per image, the one allocation on the camera paths: no_allocation_test.cc);
 // PNG (replay of still-image recordings only) through OpenCV's decoder, which allocates.
 // YUV is taken as BT.601 limited range, what UVC cameras and vivid's defaults send.
 #include <cstdint>

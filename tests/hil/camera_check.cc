@@ -1,7 +1,8 @@
 // dfgap-camera-check: the camera HAL's checks inside the emulated machine (tests/hil/guest/
 // camera_*.sh), against vivid (V4L2) and vimc (libcamera). Each subcommand prints what it
 // measured as HIL-MEASURE lines and exits 0 only when every check held.
-//   stream   N frames: size and bytes, strictly increasing sequence and timestamps, colour bars
+//   stream   N frames: size and bytes, strictly increasing sequence and timestamps, colour bars;
+//            then no allocation (any thread, malloc interposed) while 15 more are grabbed
 //   latest   a slow consumer: every frame it gets is fresh, skipped frames counted, queue kept
 //   unplug   streams until the device is lost once and is back with good frames again
 //   libcamera N frames through libcamera: size, sequence, not a blank image
@@ -15,6 +16,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/malloc_counter.h"
 #include "hal/camera/libcamera_source.h"
 #include "hal/camera/open_source.h"
 #include "hal/camera/rgb_conversion.h"
@@ -119,6 +121,14 @@ int stream(const Args& a) {
     last = f;
     ++got;
   }
+  // The frame path after warm-up, capture thread included: grabs only, nothing else runs here.
+  uint32_t grabbed = 0;
+  const long allocations = malloc_counter::allocations_in([&] {
+    for (int i = 0; i < 15; ++i) grabbed += (*src)->next(milliseconds(5000), f) == Grab::kFrame;
+  });
+  std::printf("HIL-MEASURE v4l2 %s %s: %ld allocations while grabbing %u frames\n", a.format.c_str(), a.size.c_str(),
+              allocations, grabbed);
+  CHECK(allocations == 0 && grabbed == 15, "%ld allocations in %u grabs", allocations, grabbed);
   const SourceStats st = (*src)->stats();
   const double span = ms_of(last.t_driver - first.t_driver);
   std::printf("HIL-MEASURE v4l2 %s %s: %u frames, %.1f fps by driver timestamps, sequence %llu..%llu, dropped %llu, skipped %llu\n",
@@ -126,7 +136,7 @@ int stream(const Args& a) {
               (unsigned long long)first.sequence, (unsigned long long)last.sequence, (unsigned long long)st.dropped,
               (unsigned long long)st.skipped);
   CHECK(got == a.frames, "%u of %u frames", got, a.frames);
-  CHECK(st.delivered == got, "delivered %llu", (unsigned long long)st.delivered);
+  CHECK(st.delivered == got + grabbed, "delivered %llu", (unsigned long long)st.delivered);
   if (a.expect_fps > 0) {
     CHECK(std::abs((*src)->fps() - a.expect_fps) < 0.01 * a.expect_fps, "driver accepted %.2f fps, expected %.2f",
           (*src)->fps(), a.expect_fps);
@@ -175,10 +185,13 @@ int latest(const Args& a) {
     }
     prev_seq = f.sequence;
     std::this_thread::sleep_for(milliseconds(a.consumer_ms));  // the slow processing
-    // A buffer between dequeue and requeue is momentarily out: the best of three looks.
+    // A buffer between dequeue and requeue is momentarily out, longer when the emulated CPU is
+    // descheduled: the best of up to 20 looks 5 ms apart (a starved queue shows none queued).
     int held_by_driver = 0;
-    for (int look = 0; look < 3; ++look, std::this_thread::sleep_for(milliseconds(1)))
+    for (int look = 0; look < 20 && held_by_driver < static_cast<int>((*src)->buffer_count()) - 2; ++look) {
       held_by_driver = std::max(held_by_driver, (*src)->driver_buffers());
+      std::this_thread::sleep_for(milliseconds(5));
+    }
     min_driver = std::min(min_driver, held_by_driver);
   }
   const SourceStats st = (*src)->stats();
@@ -274,6 +287,13 @@ int libcamera_check(const Args& a) {
     last = f;
     ++got;
   }
+  // Reported, not checked: libcamera's own threads allocate as they complete requests.
+  uint32_t grabbed = 0;
+  const long allocations = malloc_counter::allocations_in([&] {
+    for (int i = 0; i < 10; ++i) grabbed += (*src)->next(milliseconds(10000), f) == Grab::kFrame;
+  });
+  std::printf("HIL-MEASURE libcamera: %ld allocations (any thread, libcamera's included) while grabbing %u frames\n",
+              allocations, grabbed);
   const SourceStats st = (*src)->stats();
   const double span = ms_of(last.t_driver - first.t_driver);
   std::printf("HIL-MEASURE libcamera %s %s (stride %u): %u frames, %.1f fps by sensor timestamps, dropped %llu, skipped %llu\n",

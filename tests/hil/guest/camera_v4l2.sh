@@ -32,8 +32,8 @@ dfgap-camera-check stream --device /dev/v4l/by-id/platform-vivid-video-index0 --
   | tee /tmp/by-id.log
 grep -q "by-id/platform-vivid-video-index0 (/dev/video0): vivid" /tmp/by-id.log
 
-echo "-- latest frame under a consumer taking 300 ms a frame"
-dfgap-camera-check latest --device "$dev" --format YUYV --size 640x480 --fps 30 --frames 8 --consumer-ms 300
+echo "-- latest frame under a consumer taking 500 ms a frame"
+dfgap-camera-check latest --device "$dev" --format YUYV --size 640x480 --fps 30 --frames 8 --consumer-ms 500
 
 echo "-- capture into a recording, then replay it"
 dfgap-camera capture --source "v4l2:$dev" --format NV12 --size 640x480 --frames 12 --out /tmp/rec --min-free-bytes 0 \
