@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "hal/camera/recorder.h"
@@ -17,11 +18,19 @@ namespace {
 
 using malloc_counter::allocations_in;
 
+#define SKIP_WITHOUT_COUNTER() \
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is AddressSanitizer's here"
+
 TEST(NoAllocation, InterpositionCounts) {
+  SKIP_WITHOUT_COUNTER();
   EXPECT_GT(allocations_in([] { std::free(std::malloc(16)); }), 0);
 }
 
 TEST(NoAllocation, ConversionOfEveryCameraFormat) {
+  SKIP_WITHOUT_COUNTER();
+  // OpenCV's parallel loops run on TBB here, whose scheduler allocates now and then (a few
+  // blocks in some calls): the frame path converts on the calling thread.
+  cv::setNumThreads(0);
   auto conv = RgbConverter::create();
   ASSERT_TRUE(conv.ok());
   constexpr uint32_t w = 640, h = 480;
@@ -49,6 +58,7 @@ TEST(NoAllocation, ConversionOfEveryCameraFormat) {
 }
 
 TEST(NoAllocation, RecorderWriteAndRecordingReplay) {
+  SKIP_WITHOUT_COUNTER();
   testing::ScratchDir dir;
   RecorderConfig c;
   c.dir = dir.path();

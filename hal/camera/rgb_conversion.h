@@ -4,7 +4,10 @@
 // libjpeg-turbo's TurboJPEG API (decoded straight into the buffer; its memory manager mallocs a
 // few pools per image, the one allocation on the camera paths: no_allocation_test.cc);
 // PNG (replay of still-image recordings only) through OpenCV's decoder, which allocates.
-// YUV is taken as BT.601 limited range, what UVC cameras and vivid's defaults send.
+// YUV is taken as BT.601 limited range, what UVC cameras and vivid's defaults send. OpenCV runs
+// its loops on TBB here, whose scheduler allocates now and then: a frame loop that must not
+// allocate calls cv::setNumThreads(0) once at start-up (process-wide, so the application's
+// choice, not this class's) and converts on its own thread.
 #include <cstdint>
 #include <memory>
 #include <span>

@@ -128,7 +128,7 @@ int stream(const Args& a) {
   });
   std::printf("HIL-MEASURE v4l2 %s %s: %ld allocations while grabbing %u frames\n", a.format.c_str(), a.size.c_str(),
               allocations, grabbed);
-  CHECK(allocations == 0 && grabbed == 15, "%ld allocations in %u grabs", allocations, grabbed);
+  if (malloc_counter::kAvailable) CHECK(allocations == 0 && grabbed == 15, "%ld allocations in %u grabs", allocations, grabbed);
   const SourceStats st = (*src)->stats();
   const double span = ms_of(last.t_driver - first.t_driver);
   std::printf("HIL-MEASURE v4l2 %s %s: %u frames, %.1f fps by driver timestamps, sequence %llu..%llu, dropped %llu, skipped %llu\n",
@@ -287,6 +287,29 @@ int libcamera_check(const Args& a) {
     last = f;
     ++got;
   }
+  // The latest-frame policy through libcamera: a consumer taking 500 ms a frame gets frames
+  // at least two apart in sequence, and fresh ones (the older went back to the camera).
+  const uint64_t skipped_before = (*src)->stats().skipped;
+  uint64_t prev = 0, min_step = UINT64_MAX;
+  double worst_age = 0;
+  for (int i = 0; i < 4; ++i) {
+    if ((*src)->next(milliseconds(10000), f) != Grab::kFrame) {
+      CHECK(false, "no frame within 10 s (slow consumer)");
+      break;
+    }
+    const double age = ms_of(monotonic_now() - f.t_monotonic);
+    if (i > 0) {
+      min_step = std::min(min_step, f.sequence - prev);
+      worst_age = std::max(worst_age, age);
+    }
+    prev = f.sequence;
+    std::this_thread::sleep_for(milliseconds(500));
+  }
+  std::printf("HIL-MEASURE libcamera latest-frame, consumer 500 ms per frame: worst age %.1f ms, sequence step >= %llu, "
+              "skipped %llu\n",
+              worst_age, (unsigned long long)min_step, (unsigned long long)((*src)->stats().skipped - skipped_before));
+  CHECK(min_step >= 2 && min_step != UINT64_MAX, "consecutive deliveries %llu apart", (unsigned long long)min_step);
+  CHECK(worst_age < 250, "a frame %.1f ms old handed out", worst_age);
   // Reported, not checked: libcamera's own threads allocate as they complete requests.
   uint32_t grabbed = 0;
   const long allocations = malloc_counter::allocations_in([&] {
