@@ -257,7 +257,7 @@ Grab V4l2Source::try_reopen(std::chrono::milliseconds timeout) {
 }
 
 // The capture thread: dequeues each buffer as it is filled, offers it as the newest and requeues
-// the one that displaces; stops on the stop event or when the device fails (the loop hears of it
+// the one it displaces; stops on the stop event or when the device fails (the loop hears of it
 // from take() and reports it).
 void V4l2Source::capture_loop() {
   const int fd = fd_.get();
