@@ -1,6 +1,8 @@
 #pragma once
-// Counts heap allocations (malloc, calloc, realloc, so operator new and every C library too) in
-// a window, for tests that prove a path allocates nothing. It defines malloc itself: include it
+// Counts heap calls (malloc, calloc, realloc, free and the aligned allocators, so operator new
+// and every C library too, on every thread) in a window, for tests that prove a path allocates
+// nothing. A free counts too: in a loop it means an allocation somewhere. Not counted: mmap or
+// brk called directly, and the stack. It defines malloc itself: include it
 // in exactly one file of a test binary, never in a library. Under AddressSanitizer (which owns
 // malloc) nothing is interposed and kAvailable is false: callers skip their checks.
 #include <atomic>
@@ -15,6 +17,8 @@
 extern "C" void* __libc_malloc(size_t);
 extern "C" void* __libc_calloc(size_t, size_t);
 extern "C" void* __libc_realloc(void*, size_t);
+extern "C" void* __libc_memalign(size_t, size_t);
+extern "C" void __libc_free(void*);
 
 namespace dfgap::malloc_counter {
 inline constexpr bool kAvailable = DFGAP_MALLOC_COUNTER;
@@ -35,16 +39,36 @@ long allocations_in(F&& f) {
 }  // namespace dfgap::malloc_counter
 
 #if DFGAP_MALLOC_COUNTER
-extern "C" void* malloc(size_t n) {
+extern "C" void* malloc(size_t n) noexcept {
   dfgap::malloc_counter::count();
   return __libc_malloc(n);
 }
-extern "C" void* calloc(size_t n, size_t size) {
+extern "C" void* calloc(size_t n, size_t size) noexcept {
   dfgap::malloc_counter::count();
   return __libc_calloc(n, size);
 }
-extern "C" void* realloc(void* p, size_t n) {
+extern "C" void* realloc(void* p, size_t n) noexcept {
   dfgap::malloc_counter::count();
   return __libc_realloc(p, n);
+}
+extern "C" void free(void* p) noexcept {
+  if (p) dfgap::malloc_counter::count();
+  __libc_free(p);
+}
+// XNNPACK allocates its packed weights and workspaces 64-byte aligned through these.
+extern "C" void* memalign(size_t alignment, size_t n) noexcept {
+  dfgap::malloc_counter::count();
+  return __libc_memalign(alignment, n);
+}
+extern "C" void* aligned_alloc(size_t alignment, size_t n) noexcept {
+  dfgap::malloc_counter::count();
+  return __libc_memalign(alignment, n);
+}
+extern "C" int posix_memalign(void** out, size_t alignment, size_t n) noexcept {
+  dfgap::malloc_counter::count();
+  void* p = __libc_memalign(alignment, n);
+  if (!p) return 12;  // ENOMEM
+  *out = p;
+  return 0;
 }
 #endif

@@ -49,8 +49,9 @@ TEST(NoAllocation, ConversionOfEveryCameraFormat) {
     });
     if (pf == PixelFormat::kMJPEG) {
       // The one exception: libjpeg-turbo's memory manager takes its pools from malloc for every
-      // image (9 blocks here, freed when it ends); the pixels still go straight into our buffer.
-      EXPECT_LE(n, 5 * 12) << name_of(pf);
+      // image (9 blocks here, freed when it ends: 18 heap calls, mallocs and frees both
+      // counted); the pixels still go straight into our buffer.
+      EXPECT_LE(n, 5 * 2 * 12) << name_of(pf);
     } else {
       EXPECT_EQ(n, 0) << name_of(pf);
     }
