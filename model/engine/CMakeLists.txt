@@ -38,3 +38,4 @@ endif()
 
 add_subdirectory(ops)
 add_subdirectory(detect)
+add_subdirectory(graph)

@@ -1,0 +1,32 @@
+# The DFGAP graph assembled from the engine's pieces: weights by state_dict name, batch norms
+# folded at setup, one planned arena, the reference kernels per step.
+add_library(dfgap_engine_graph graph.cc layers.cc rolling_unet.cc segmentation.cc)
+target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops)
+
+# The golden tensors (4.6 MB for one view, too large to commit) are written at test time by the
+# real PyTorch model from the shipped weights, about 10 s on 2 cores.
+set(DFGAP_GRAPH_GOLDEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/golden)
+add_test(NAME GraphGolden
+         COMMAND /usr/bin/python3 -m dfgap.golden --model ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge.dfgap
+                 --split ${CMAKE_SOURCE_DIR}/tests/fixtures/tiny/test-seen --views 1 --parts 1 --other-parts 1
+                 --out ${DFGAP_GRAPH_GOLDEN_DIR}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/model/train)
+set_tests_properties(GraphGolden PROPERTIES FIXTURES_SETUP graph_golden
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+
+add_library(dfgap_engine_graph_testing STATIC golden.cc)
+target_link_libraries(dfgap_engine_graph_testing PUBLIC dfgap_engine_core)
+target_compile_definitions(dfgap_engine_graph_testing PRIVATE
+                           DFGAP_GRAPH_GOLDEN_FILE="${DFGAP_GRAPH_GOLDEN_DIR}/golden.dfgm")
+
+function(dfgap_graph_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main dfgap_engine_graph dfgap_engine_graph_testing)
+  # dfgap_engine_xnnpack: only for xnn::kReadPadBytes, which the arena leaves after each tensor.
+  target_link_libraries(${name} PRIVATE dfgap_engine_xnnpack)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                       PROPERTIES ENVIRONMENT "DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+                       FIXTURES_REQUIRED graph_golden)
+endfunction()
+
+dfgap_graph_test(engine_graph_test segmentation_test.cc)

@@ -1,0 +1,81 @@
+#include "model/engine/graph/graph.h"
+
+#include <algorithm>
+#include <utility>
+
+namespace dfgap::engine::graph {
+
+Status Graph::run() const {
+  const std::span<const Tensor> views(views_);
+  for (size_t i = 0; i < steps_.size(); ++i)
+    if (Status s = steps_[i](views); !s) return with_context(step_names_[i], s.error());
+  return Status::Ok();
+}
+
+TensorId GraphBuilder::input(std::string name, const Shape& shape) {
+  const TensorId id = tensor(std::move(name), shape);
+  tensors_.back().request.first_op = 0;
+  return id;
+}
+
+TensorId GraphBuilder::tensor(std::string name, const Shape& shape) {
+  const int next = static_cast<int>(steps_.size());
+  Entry e{shape, BufferRequest{std::move(name), static_cast<size_t>(shape.elements()) * sizeof(float), next, next}};
+  tensors_.push_back(std::move(e));
+  return static_cast<TensorId>(tensors_.size() - 1);
+}
+
+void GraphBuilder::step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Step run) {
+  const int op = static_cast<int>(steps_.size());
+  for (TensorId id : reads) {
+    BufferRequest& r = tensors_[static_cast<size_t>(id)].request;
+    r.last_op = std::max(r.last_op, op);
+  }
+  for (TensorId id : writes) {
+    BufferRequest& r = tensors_[static_cast<size_t>(id)].request;
+    r.last_op = std::max(r.last_op, op);
+  }
+  step_names_.push_back(std::move(name));
+  steps_.push_back(std::move(run));
+}
+
+void GraphBuilder::output(TensorId id) { tensors_[static_cast<size_t>(id)].output = true; }
+
+float* GraphBuilder::weights(size_t floats) {
+  weights_.push_back(std::make_unique<float[]>(floats));
+  return weights_.back().get();
+}
+
+Result<Graph> GraphBuilder::build(size_t read_pad, size_t weight_bytes) {
+  const int last = std::max(0, static_cast<int>(steps_.size()) - 1);
+  std::vector<BufferRequest> requests;
+  requests.reserve(tensors_.size());
+  for (const Entry& e : tensors_) {
+    BufferRequest r = e.request;
+    if (e.output) r.last_op = last;  // alive to the end, for the caller
+    r.first_op = std::min(r.first_op, last);
+    r.last_op = std::max(std::min(r.last_op, last), r.first_op);
+    r.bytes += read_pad;
+    requests.push_back(std::move(r));
+  }
+  Result<ArenaPlan> plan = plan_arena(requests);
+  if (!plan) return with_context("graph arena", plan.error());
+  Result<Arena> arena = Arena::create(*plan);
+  if (!arena) return with_context("graph arena", arena.error());
+  Graph g;
+  g.views_.reserve(tensors_.size());
+  for (size_t i = 0; i < tensors_.size(); ++i) {
+    Result<Tensor> v = arena->view(i, DType::kF32, tensors_[i].shape);
+    if (!v) return with_context("graph tensor " + tensors_[i].request.name, v.error());
+    g.views_.push_back(*v);
+  }
+  g.report_ = plan_report(requests, *plan, weight_bytes);
+  g.plan_ = std::move(*plan);
+  g.arena_ = std::move(*arena);
+  g.step_names_ = std::move(step_names_);
+  g.steps_ = std::move(steps_);
+  g.weights_ = std::move(weights_);
+  return g;
+}
+
+}  // namespace dfgap::engine::graph

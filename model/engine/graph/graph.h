@@ -1,0 +1,79 @@
+#pragma once
+// A network as the engine runs it: a list of steps over tensors that all live in one arena. The
+// builder collects each intermediate's shape and the steps that write and read it; build() plans
+// the arena from those lifetimes (plan_arena), allocates it once and resolves every tensor to its
+// view. run() then only calls the steps, in order: no allocation, no throw, per frame.
+//
+// Steps receive the resolved views by tensor id rather than holding pointers, so a Graph can be
+// moved after it is built; weights a step needs (folded at setup) are owned by the graph.
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/result.h"
+#include "model/engine/arena.h"
+#include "model/engine/arena_planner.h"
+#include "model/engine/tensor.h"
+
+namespace dfgap::engine::graph {
+
+using TensorId = int;
+// One step of the frame loop: reads and writes the views it was given ids of at build time.
+using Step = std::function<Status(std::span<const Tensor> views)>;
+
+class Graph {
+ public:
+  // Every step in order; the first failing step's error, prefixed by its name.
+  Status run() const;
+  const Tensor& tensor(TensorId id) const { return views_[static_cast<size_t>(id)]; }
+  const ArenaPlan& plan() const { return plan_; }
+  const std::string& report() const { return report_; }
+  size_t steps() const { return steps_.size(); }
+
+ private:
+  friend class GraphBuilder;
+  Arena arena_;
+  ArenaPlan plan_;
+  std::string report_;
+  std::vector<Tensor> views_;
+  std::vector<std::string> step_names_;
+  std::vector<Step> steps_;
+  std::vector<std::unique_ptr<float[]>> weights_;
+};
+
+class GraphBuilder {
+ public:
+  // A float tensor the graph writes before any step runs (the frame's input).
+  TensorId input(std::string name, const Shape& shape);
+  // A float tensor written by the next step added.
+  TensorId tensor(std::string name, const Shape& shape);
+  // Appends a step reading `reads` and writing `writes` (each written tensor must have been made
+  // by tensor() since the previous step, or be written in place by a step that also reads it).
+  void step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Step run);
+  // Keeps the tensor alive to the end of the graph: what the caller reads after run().
+  void output(TensorId id);
+  const Shape& shape(TensorId id) const { return tensors_[static_cast<size_t>(id)].shape; }
+  const std::string& name(TensorId id) const { return tensors_[static_cast<size_t>(id)].request.name; }
+  // Storage for weights made at setup (folded batch norms), owned by the graph once built.
+  float* weights(size_t floats);
+
+  // Plans and allocates the arena; every tensor's planned bytes include `read_pad` bytes after
+  // it (XNNPACK reads up to xnn::kReadPadBytes past the end of its inputs). weight_bytes: for the
+  // plan report only.
+  Result<Graph> build(size_t read_pad, size_t weight_bytes);
+
+ private:
+  struct Entry {
+    Shape shape;
+    BufferRequest request;
+    bool output = false;
+  };
+  std::vector<Entry> tensors_;
+  std::vector<std::string> step_names_;
+  std::vector<Step> steps_;
+  std::vector<std::unique_ptr<float[]>> weights_;
+};
+
+}  // namespace dfgap::engine::graph

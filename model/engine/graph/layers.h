@@ -1,0 +1,52 @@
+#pragma once
+// The PyTorch modules the DFGAP graph is made of, each added to a GraphBuilder as steps over the
+// reference kernels, with its weights found in the WeightBlock by the module's state_dict name
+// ("<module>.weight", ".bias", a batch norm's ".running_mean" ...). Everything that can be
+// decided from the weights is decided here, at setup: batch norms are folded, shapes checked.
+// The WeightBlock must outlive the graph (steps read its views in place).
+#include <string>
+
+#include "common/result.h"
+#include "model/engine/graph/graph.h"
+#include "model/engine/ops/channel_roll.h"
+#include "model/engine/ops/conv2d.h"
+#include "model/engine/weight_block.h"
+
+namespace dfgap::engine::graph {
+
+inline constexpr float kBatchNormEps = 1e-5f;  // nn.BatchNorm2d's default, which the model keeps
+
+struct Layers {
+  GraphBuilder& graph;
+  const WeightBlock& weights;
+
+  // nn.Conv2d `conv` (bias if the file has one), then the nn.BatchNorm2d `bn` folded into it
+  // (none when empty); p.relu fuses the ReLU after both.
+  Result<TensorId> conv(const std::string& conv, const std::string& bn, TensorId x, ops::Conv2dParams p);
+  // nn.Linear over the channels.
+  Result<TensorId> linear(const std::string& fc, TensorId x);
+  // nn.Linear whose input channels from `first` on come out of the inference nn.BatchNorm2d `bn`
+  // (y = r * s + t): folded into those weight columns (times s) and the bias (+ W t), so the
+  // step reads r. Lo2's BN follows a ReLU and cannot fold into the conv before it; it folds here.
+  Result<TensorId> linear_after_bn(const std::string& fc, const std::string& bn, int first, TensorId x);
+  Result<TensorId> layernorm(const std::string& norm, float eps, TensorId x);
+  Result<TensorId> max_pool2(TensorId x);
+  Result<TensorId> avg_pool(int k, TensorId x);
+  Result<TensorId> upsample2(TensorId x);
+  Result<TensorId> roll(TensorId x, ops::RollAxis axis, int sign);
+  Result<TensorId> concat(TensorId a, TensorId b);
+  // In place: a += b (b of a's shape or a channel vector), a *= b; gelu(a) and relu(a).
+  void add_into(TensorId a, TensorId b);
+  void gelu(TensorId a);
+  // (x - mean[c]) / std[c] as x * (1 / std) + (-mean / std), two steps in place.
+  void normalize(TensorId x, const float* mean, const float* std, int channels);
+
+  Result<Tensor> weight(const std::string& name) const;
+};
+
+// The names of the rank-4 "*.weight" tensors under `prefix` in the file: in the segmentation
+// backbone and its heads every such tensor is an nn.Conv2d's (the mask head's ConvTranspose2d,
+// "seg.roi_heads.mask_predictor.conv5_mask", is not, and is not under the backbone's prefixes).
+std::vector<std::string> conv_weight_names(const ModelFile& file, const std::string& prefix);
+
+}  // namespace dfgap::engine::graph

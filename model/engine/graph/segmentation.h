@@ -1,0 +1,23 @@
+#pragma once
+// SegmentationNet.features (model/train/dfgap/seg_net.py) as far as the engine has it: the fixed
+// ImageNet normalisation, the Rolling-UNet backbone, and F_global average-pooled 4 x 4 (the map
+// the mixture model and the fusion conv read; the full-resolution F_global feeds nothing else).
+#include <nlohmann/json.hpp>
+
+#include "common/result.h"
+#include "model/engine/graph/rolling_unet.h"
+
+namespace dfgap::engine::graph {
+
+struct SegmentationFeatures {
+  TensorId image;         // [1, S, S, 3] RGB in [0, 1], written by the caller before run()
+  TensorId global;        // [1, S, S, G]
+  TensorId global_pool4;  // [1, S/4, S/4, G]
+  TensorId stride4;       // [1, S/4, S/4, w2]
+  TensorId stride8;       // [1, S/8, S/8, w3]
+};
+
+// seg: the model file's config "seg" object (image_size, norm_eps). Weights under "seg.".
+Result<SegmentationFeatures> add_segmentation_features(Layers& l, const nlohmann::json& seg);
+
+}  // namespace dfgap::engine::graph
