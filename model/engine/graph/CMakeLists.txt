@@ -14,19 +14,20 @@ add_test(NAME GraphGolden
 set_tests_properties(GraphGolden PROPERTIES FIXTURES_SETUP graph_golden
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
-add_library(dfgap_engine_graph_testing STATIC golden.cc)
-target_link_libraries(dfgap_engine_graph_testing PUBLIC dfgap_engine_core)
+add_library(dfgap_engine_graph_testing STATIC golden.cc test_network.cc)
+target_link_libraries(dfgap_engine_graph_testing PUBLIC dfgap_engine_graph dfgap_engine_xnnpack)
 target_compile_definitions(dfgap_engine_graph_testing PRIVATE
                            DFGAP_GRAPH_GOLDEN_FILE="${DFGAP_GRAPH_GOLDEN_DIR}/golden.dfgm")
 
 function(dfgap_graph_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE GTest::gtest_main dfgap_engine_graph dfgap_engine_graph_testing)
-  # dfgap_engine_xnnpack: only for xnn::kReadPadBytes, which the arena leaves after each tensor.
-  target_link_libraries(${name} PRIVATE dfgap_engine_xnnpack)
+  target_link_libraries(${name} PRIVATE GTest::gtest_main dfgap_engine_graph_testing)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
                        PROPERTIES ENVIRONMENT "DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
                        FIXTURES_REQUIRED graph_golden)
 endfunction()
 
 dfgap_graph_test(engine_graph_test segmentation_test.cc)
+# Its own binary: it replaces malloc for the whole process to count allocations.
+dfgap_graph_test(engine_graph_no_allocation_test no_allocation_test.cc
+                 ${CMAKE_SOURCE_DIR}/model/engine/allocation_counter.cc)

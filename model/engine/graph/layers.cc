@@ -230,10 +230,16 @@ void Layers::normalize(TensorId x, const float* mean, const float* std, int chan
   });
 }
 
-std::vector<std::string> conv_weight_names(const ModelFile& file, const std::string& prefix) {
+std::vector<std::string> conv_weight_names(const ModelFile& file, std::span<const std::string_view> prefixes) {
   std::vector<std::string> out;
-  for (const TensorEntry& e : file.entries())
-    if (e.name.starts_with(prefix) && e.name.ends_with(".weight") && e.shape.rank == 4) out.push_back(e.name);
+  for (const TensorEntry& e : file.entries()) {
+    if (!e.name.ends_with(".weight") || e.shape.rank != 4) continue;
+    for (std::string_view p : prefixes)
+      if (e.name.starts_with(p)) {
+        out.push_back(e.name);
+        break;
+      }
+  }
   return out;
 }
 

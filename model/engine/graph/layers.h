@@ -4,7 +4,10 @@
 // ("<module>.weight", ".bias", a batch norm's ".running_mean" ...). Everything that can be
 // decided from the weights is decided here, at setup: batch norms are folded, shapes checked.
 // The WeightBlock must outlive the graph (steps read its views in place).
+#include <span>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "common/result.h"
 #include "model/engine/graph/graph.h"
@@ -44,9 +47,10 @@ struct Layers {
   Result<Tensor> weight(const std::string& name) const;
 };
 
-// The names of the rank-4 "*.weight" tensors under `prefix` in the file: in the segmentation
-// backbone and its heads every such tensor is an nn.Conv2d's (the mask head's ConvTranspose2d,
-// "seg.roi_heads.mask_predictor.conv5_mask", is not, and is not under the backbone's prefixes).
-std::vector<std::string> conv_weight_names(const ModelFile& file, const std::string& prefix);
+// The names of the rank-4 "*.weight" tensors under any of `prefixes` in the file, for
+// WeightBlock::load to store as OHWI: the caller names modules whose rank-4 weights are all
+// nn.Conv2d's (the mask predictor's ConvTranspose2d "seg.roi_heads.mask_predictor.conv5_mask"
+// is IOHW and must stay out).
+std::vector<std::string> conv_weight_names(const ModelFile& file, std::span<const std::string_view> prefixes);
 
 }  // namespace dfgap::engine::graph

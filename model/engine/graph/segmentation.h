@@ -2,6 +2,8 @@
 // SegmentationNet.features (model/train/dfgap/seg_net.py) as far as the engine has it: the fixed
 // ImageNet normalisation, the Rolling-UNet backbone, and F_global average-pooled 4 x 4 (the map
 // the mixture model and the fusion conv read; the full-resolution F_global feeds nothing else).
+#include <string_view>
+
 #include <nlohmann/json.hpp>
 
 #include "common/result.h"
@@ -16,6 +18,11 @@ struct SegmentationFeatures {
   TensorId stride4;       // [1, S/4, S/4, w2]
   TensorId stride8;       // [1, S/8, S/8, w3]
 };
+
+// The modules of SegmentationNet whose rank-4 weights are Conv2d's (for conv_weight_names).
+inline constexpr std::string_view kSegmentationConvModules[] = {"seg.backbone.", "seg.mpm.", "seg.fuse.",
+                                                                 "seg.lateral2.", "seg.lateral3.", "seg.down4.",
+                                                                 "seg.rpn.head."};
 
 // seg: the model file's config "seg" object (image_size, norm_eps). Weights under "seg.".
 Result<SegmentationFeatures> add_segmentation_features(Layers& l, const nlohmann::json& seg);

@@ -7,52 +7,26 @@
 #include <gtest/gtest.h>
 
 #include "model/engine/graph/golden.h"
-#include "model/engine/ops/xnnpack/operator.h"
+#include "model/engine/graph/test_network.h"
 
 namespace dfgap::engine::graph {
 namespace {
 
 constexpr double kMaxRelative = 1e-3;  // max |a - b| / max |b| per tensor (the task's bound)
 
-struct Built {
-  WeightBlock weights;
-  Graph graph;
-  SegmentationFeatures f;
-};
-
-Result<Built> build_segmentation() {
-  Result<ModelFile> file = ModelFile::open(testing::weights_path());
-  if (!file) return file.error();
-  const nlohmann::json seg = file->config()["seg"];
-  const std::vector<std::string> convs = conv_weight_names(*file, "seg.backbone.");
-  Result<WeightBlock> w = WeightBlock::load(std::move(*file), convs);
-  if (!w) return w.error();
-  Built out{std::move(*w), Graph{}, {}};
-  GraphBuilder b;
-  Layers l{b, out.weights};
-  Result<SegmentationFeatures> f = add_segmentation_features(l, seg);
-  if (!f) return f.error();
-  for (TensorId id : {f->global, f->global_pool4, f->stride4, f->stride8}) b.output(id);
-  Result<Graph> g = b.build(ops::xnn::kReadPadBytes, out.weights.owned_bytes());
-  if (!g) return g.error();
-  out.graph = std::move(*g);
-  out.f = *f;
-  return out;
-}
-
 TEST(GraphSegmentation, BackboneMatchesTorch) {
   Result<ModelFile> golden = ModelFile::open(testing::golden_path());
   ASSERT_TRUE(golden.ok()) << golden.error().message << " (ctest's GraphGolden writes it)";
-  Result<Built> net = build_segmentation();
+  Result<testing::SegmentationNetwork> net = testing::build_segmentation();
   ASSERT_TRUE(net.ok()) << net.error().message;
   const Graph& g = net->graph;
   std::printf("%zu steps; %s\n", g.steps(), g.report().substr(0, g.report().find('\n')).c_str());
-  ASSERT_TRUE(testing::load_nhwc(*golden, "seg.view0.input", g.tensor(net->f.image)).ok());
+  ASSERT_TRUE(testing::load_nhwc(*golden, "seg.view0.input", g.tensor(net->features.image)).ok());
   Status run = g.run();
   ASSERT_TRUE(run.ok()) << run.error().message;
-  const std::pair<const char*, TensorId> checks[] = {{"seg.view0.backbone.global_pool4", net->f.global_pool4},
-                                                     {"seg.view0.backbone.stride4", net->f.stride4},
-                                                     {"seg.view0.backbone.stride8", net->f.stride8}};
+  const std::pair<const char*, TensorId> checks[] = {{"seg.view0.backbone.global_pool4", net->features.global_pool4},
+                                                     {"seg.view0.backbone.stride4", net->features.stride4},
+                                                     {"seg.view0.backbone.stride8", net->features.stride8}};
   for (const auto& [name, id] : checks) {
     Result<testing::Parity> p = testing::compare_nhwc(*golden, name, g.tensor(id));
     ASSERT_TRUE(p.ok()) << p.error().message;
@@ -65,7 +39,7 @@ TEST(GraphSegmentation, BackboneMatchesTorch) {
 // The arena holds every intermediate at once only if the plan found no reuse; the plan must do
 // better than the sum of all buffers and no worse than its own lower bound.
 TEST(GraphSegmentation, ArenaReusesMemory) {
-  Result<Built> net = build_segmentation();
+  Result<testing::SegmentationNetwork> net = testing::build_segmentation();
   ASSERT_TRUE(net.ok()) << net.error().message;
   const ArenaPlan& p = net->graph.plan();
   size_t sum = 0;

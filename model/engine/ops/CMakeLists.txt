@@ -32,5 +32,5 @@ dfgap_test(engine_ops_xnnpack_test xnnpack/test_pools.cc xnnpack/thread_pool_tes
 target_link_libraries(engine_ops_xnnpack_test PRIVATE dfgap_engine_ops_testing dfgap_engine_xnnpack)
 
 # Its own binary: it replaces malloc for the whole process to count allocations.
-dfgap_test(engine_ops_no_allocation_test xnnpack/no_allocation_test.cc)
+dfgap_test(engine_ops_no_allocation_test xnnpack/no_allocation_test.cc ${CMAKE_SOURCE_DIR}/model/engine/allocation_counter.cc)
 target_link_libraries(engine_ops_no_allocation_test PRIVATE dfgap_engine_ops_testing dfgap_engine_xnnpack)

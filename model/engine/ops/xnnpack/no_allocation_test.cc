@@ -1,19 +1,11 @@
-// After setup, running an XNNPACK operator performs no heap allocation. This binary replaces
-// glibc's malloc family (malloc, calloc, realloc, free, posix_memalign, aligned_alloc, memalign)
-// with counting wrappers around glibc's own __libc_* entry points. The executable's definitions
-// interpose for every shared library, so XNNPACK's and pthreadpool's allocations (and
-// operator new, which calls malloc in libstdc++) are counted on every thread, workers included.
-// Counted: each call of those functions while counting is on (frees too: a free in the loop
-// means an allocation somewhere). Not counted: mmap / brk called directly (neither library does
-// in the run path) and stack use. Under AddressSanitizer the hooks are compiled out (ASan owns
-// malloc) and the test skips.
-#include <atomic>
+// After setup, running an XNNPACK operator performs no heap allocation: every malloc-family call
+// on any thread is counted by model/engine/allocation_counter.cc, linked into this binary.
 #include <cstddef>
-#include <cstdlib>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "model/engine/allocation_counter.h"
 #include "model/engine/ops/quantized.h"
 #include "model/engine/ops/test_util.h"
 #include "model/engine/ops/xnnpack/activation.h"
@@ -24,80 +16,18 @@
 #include "model/engine/ops/xnnpack/pool.h"
 #include "model/engine/ops/xnnpack/resize.h"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define DFGAP_COUNT_ALLOCATIONS 0
-#else
-#define DFGAP_COUNT_ALLOCATIONS 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_calls{0};
-inline void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_calls.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if DFGAP_COUNT_ALLOCATIONS
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-
-void* malloc(size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-void* calloc(size_t n, size_t size) {
-  note();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void free(void* p) {
-  if (p) note();
-  __libc_free(p);
-}
-void* memalign(size_t alignment, size_t n) {
-  note();
-  return __libc_memalign(alignment, n);
-}
-void* aligned_alloc(size_t alignment, size_t n) {
-  note();
-  return __libc_memalign(alignment, n);
-}
-int posix_memalign(void** out, size_t alignment, size_t n) {
-  note();
-  void* p = __libc_memalign(alignment, n);
-  if (!p) return 12;  // ENOMEM
-  *out = p;
-  return 0;
-}
-}
-#endif
-
 namespace dfgap::engine::ops::xnn {
 namespace {
 
 using ops::testing::Owned;
 using ops::testing::QuantizedProblem;
 
-long count_calls(const auto& body) {
-  g_calls = 0;
-  g_counting = true;
-  body();
-  g_counting = false;
-  return g_calls.load();
-}
+long count_calls(const auto& body) { return dfgap::engine::testing::count_allocations(body); }
 
 class NoAllocation : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!DFGAP_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
+    if (!dfgap::engine::testing::kCountingAllocations) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
   }
 };
 

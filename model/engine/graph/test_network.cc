@@ -1,0 +1,28 @@
+#include "model/engine/graph/test_network.h"
+
+#include "model/engine/graph/golden.h"
+#include "model/engine/ops/xnnpack/operator.h"
+
+namespace dfgap::engine::graph::testing {
+
+Result<SegmentationNetwork> build_segmentation() {
+  Result<ModelFile> file = ModelFile::open(weights_path());
+  if (!file) return file.error();
+  const nlohmann::json seg = file->config()["seg"];
+  const std::vector<std::string> convs = conv_weight_names(*file, kSegmentationConvModules);
+  Result<WeightBlock> w = WeightBlock::load(std::move(*file), convs);
+  if (!w) return w.error();
+  SegmentationNetwork out{std::move(*w), Graph{}, {}};
+  GraphBuilder b;
+  Layers l{b, out.weights};
+  Result<SegmentationFeatures> f = add_segmentation_features(l, seg);
+  if (!f) return f.error();
+  for (TensorId id : {f->global, f->global_pool4, f->stride4, f->stride8}) b.output(id);
+  Result<Graph> g = b.build(ops::xnn::kReadPadBytes, out.weights.owned_bytes());
+  if (!g) return g.error();
+  out.graph = std::move(*g);
+  out.features = *f;
+  return out;
+}
+
+}  // namespace dfgap::engine::graph::testing

@@ -1,0 +1,18 @@
+#pragma once
+// For the graph's tests: the shipped model's segmentation features built as a graph, with the
+// weights it reads (which must outlive it).
+#include "common/result.h"
+#include "model/engine/graph/segmentation.h"
+
+namespace dfgap::engine::graph::testing {
+
+struct SegmentationNetwork {
+  WeightBlock weights;
+  Graph graph;
+  SegmentationFeatures features;
+};
+
+// model/weights/dfgap-edge.dfgap; the outputs kept alive to the end of the graph.
+Result<SegmentationNetwork> build_segmentation();
+
+}  // namespace dfgap::engine::graph::testing
