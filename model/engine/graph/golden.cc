@@ -35,6 +35,23 @@ Status load_nhwc(const ModelFile& golden, const std::string& name, const Tensor&
   return Status::Ok();
 }
 
+static void note(Parity& p, double a, double b) {
+  if (!std::isfinite(a)) p.max_abs_diff = INFINITY;
+  p.max_abs_diff = std::max(p.max_abs_diff, std::abs(a - b));
+  p.max_abs_want = std::max(p.max_abs_want, std::abs(b));
+}
+
+Result<Parity> compare_flat(const ModelFile& golden, const std::string& name, const Tensor& got) {
+  Result<Tensor> t = golden.tensor(name);
+  if (!t) return t.error();
+  if (t->dtype != DType::kF32 || t->shape.elements() != got.shape.elements())
+    return Error{name + ": golden element count does not match the graph's tensor"};
+  Parity p;
+  const float *want = t->as<const float>(), *have = got.as<const float>();
+  for (int64_t i = 0; i < got.shape.elements(); ++i) note(p, have[i], want[i]);
+  return p;
+}
+
 Result<Parity> compare_nhwc(const ModelFile& golden, const std::string& name, const Tensor& got) {
   Result<Tensor> t = nchw_for(golden, name, got);
   if (!t) return t.error();
@@ -42,12 +59,7 @@ Result<Parity> compare_nhwc(const ModelFile& golden, const std::string& name, co
   const float *want = t->as<const float>(), *have = got.as<const float>();
   Parity p;
   for (int64_t ch = 0; ch < c; ++ch)
-    for (int64_t i = 0; i < h * w; ++i) {
-      const double a = have[i * c + ch], b = want[ch * h * w + i];
-      if (!std::isfinite(a)) p.max_abs_diff = INFINITY;
-      p.max_abs_diff = std::max(p.max_abs_diff, std::abs(a - b));
-      p.max_abs_want = std::max(p.max_abs_want, std::abs(b));
-    }
+    for (int64_t i = 0; i < h * w; ++i) note(p, have[i * c + ch], want[ch * h * w + i]);
   return p;
 }
 

@@ -21,6 +21,9 @@ struct Parity {
 
 // Copies the golden NCHW tensor `name` (batch 1) into the NHWC view `into`; shapes must agree.
 Status load_nhwc(const ModelFile& golden, const std::string& name, const Tensor& into);
+// Compares `got` element by element with the golden tensor `name` of the same element count
+// (vectors and matrices, where the layouts agree).
+Result<Parity> compare_flat(const ModelFile& golden, const std::string& name, const Tensor& got);
 // Compares the NHWC view `got` with the golden NCHW tensor `name`.
 Result<Parity> compare_nhwc(const ModelFile& golden, const std::string& name, const Tensor& got);
 

@@ -1,11 +1,22 @@
 #include "model/engine/graph/segmentation.h"
 
+#include <string>
+
 namespace dfgap::engine::graph {
 namespace {
 
 // seg_net.IMAGE_MEAN / IMAGE_STD.
 constexpr float kImageMean[3] = {0.485f, 0.456f, 0.406f};
 constexpr float kImageStd[3] = {0.229f, 0.224f, 0.225f};
+
+// seg_net._conv_bn_relu: Conv2d (no bias) k x k, padding k / 2, BatchNorm2d, ReLU.
+Result<TensorId> conv_bn_relu(Layers& l, const std::string& m, TensorId x, int stride = 1) {
+  ops::Conv2dParams p;
+  p.pad_top = p.pad_bottom = p.pad_left = p.pad_right = 1;
+  p.stride_h = p.stride_w = stride;
+  p.relu = true;
+  return l.conv(m + ".0", m + ".1", x, p);
+}
 
 }  // namespace
 
@@ -28,6 +39,37 @@ Result<SegmentationFeatures> add_segmentation_features(Layers& l, const nlohmann
   f.global_pool4 = *pooled;
   f.stride4 = b->stride4;
   f.stride8 = b->stride8;
+  f.has_mixture = seg.value("mpm", false);
+  TensorId fuse_in = f.global_pool4;
+  if (f.has_mixture) {
+    Result<MixtureOutputs> m = add_mixture(l, "seg.mpm", f.global_pool4);
+    if (!m) return m.error();
+    f.mixture = *m;
+    Result<TensorId> cat = l.concat(f.global_pool4, m->features);
+    if (!cat) return cat.error();
+    fuse_in = *cat;
+  }
+  Result<TensorId> fused = conv_bn_relu(l, "seg.fuse", fuse_in);
+  if (!fused) return fused.error();
+  f.fused = *fused;
+  Result<TensorId> in2 = l.concat(f.stride4, f.fused);
+  if (!in2) return in2.error();
+  Result<TensorId> p2 = conv_bn_relu(l, "seg.lateral2", *in2);
+  if (!p2) return p2.error();
+  Result<TensorId> fused8 = l.avg_pool(2, f.fused);
+  if (!fused8) return fused8.error();
+  Result<TensorId> in3 = l.concat(f.stride8, *fused8);
+  if (!in3) return in3.error();
+  Result<TensorId> p3 = conv_bn_relu(l, "seg.lateral3", *in3);
+  if (!p3) return p3.error();
+  Result<TensorId> p4 = conv_bn_relu(l, "seg.down4", *p3, 2);
+  if (!p4) return p4.error();
+  Result<TensorId> p5 = l.max_pool2(*p4);
+  if (!p5) return p5.error();
+  f.p2 = *p2;
+  f.p3 = *p3;
+  f.p4 = *p4;
+  f.p5 = *p5;
   return f;
 }
 

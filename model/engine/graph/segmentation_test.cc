@@ -3,45 +3,99 @@
 #include "model/engine/graph/segmentation.h"
 
 #include <cstdio>
+#include <memory>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "model/engine/graph/golden.h"
 #include "model/engine/graph/test_network.h"
+#include "model/engine/ops/activation.h"
 
 namespace dfgap::engine::graph {
 namespace {
 
 constexpr double kMaxRelative = 1e-3;  // max |a - b| / max |b| per tensor (the task's bound)
 
-TEST(GraphSegmentation, BackboneMatchesTorch) {
-  Result<ModelFile> golden = ModelFile::open(testing::golden_path());
-  ASSERT_TRUE(golden.ok()) << golden.error().message << " (ctest's GraphGolden writes it)";
-  Result<testing::SegmentationNetwork> net = testing::build_segmentation();
-  ASSERT_TRUE(net.ok()) << net.error().message;
-  const Graph& g = net->graph;
-  std::printf("%zu steps; %s\n", g.steps(), g.report().substr(0, g.report().find('\n')).c_str());
-  ASSERT_TRUE(testing::load_nhwc(*golden, "seg.view0.input", g.tensor(net->features.image)).ok());
-  Status run = g.run();
-  ASSERT_TRUE(run.ok()) << run.error().message;
-  const std::pair<const char*, TensorId> checks[] = {{"seg.view0.backbone.global_pool4", net->features.global_pool4},
-                                                     {"seg.view0.backbone.stride4", net->features.stride4},
-                                                     {"seg.view0.backbone.stride8", net->features.stride8}};
-  for (const auto& [name, id] : checks) {
-    Result<testing::Parity> p = testing::compare_nhwc(*golden, name, g.tensor(id));
+// Built and run once on the golden input for every test below.
+class GraphSegmentation : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    Result<ModelFile> g = ModelFile::open(testing::golden_path());
+    ASSERT_TRUE(g.ok()) << g.error().message << " (ctest's GraphGolden writes it)";
+    golden_ = std::make_unique<ModelFile>(std::move(*g));
+    Result<testing::SegmentationNetwork> n = testing::build_segmentation();
+    ASSERT_TRUE(n.ok()) << n.error().message;
+    net_ = std::make_unique<testing::SegmentationNetwork>(std::move(*n));
+    const Graph& graph = net_->graph;
+    std::printf("%zu steps; %s\n", graph.steps(), graph.report().substr(0, graph.report().find('\n')).c_str());
+    ASSERT_TRUE(testing::load_nhwc(*golden_, "seg.view0.input", graph.tensor(net_->features.image)).ok());
+    Status run = graph.run();
+    ASSERT_TRUE(run.ok()) << run.error().message;
+  }
+  static void TearDownTestSuite() {
+    net_.reset();
+    golden_.reset();
+  }
+  void SetUp() override {
+    if (!net_ || !golden_) GTEST_FAIL() << "the graph was not built or run";
+  }
+
+  static void expect_parity(const std::string& name, const Result<testing::Parity>& p) {
     ASSERT_TRUE(p.ok()) << p.error().message;
-    std::printf("%s: max|a-b| %.3g, max|b| %.3g, relative %.3g\n", name, p->max_abs_diff, p->max_abs_want,
+    std::printf("%-34s max|a-b| %.3g  max|b| %.3g  relative %.3g\n", name.c_str(), p->max_abs_diff, p->max_abs_want,
                 p->relative());
     EXPECT_LE(p->relative(), kMaxRelative) << name;
   }
+  void expect_nhwc(const char* what, TensorId id) {
+    const std::string name = std::string("seg.view0.") + what;
+    expect_parity(name, testing::compare_nhwc(*golden_, name, net_->graph.tensor(id)));
+  }
+
+  static std::unique_ptr<ModelFile> golden_;
+  static std::unique_ptr<testing::SegmentationNetwork> net_;
+};
+std::unique_ptr<ModelFile> GraphSegmentation::golden_;
+std::unique_ptr<testing::SegmentationNetwork> GraphSegmentation::net_;
+
+TEST_F(GraphSegmentation, BackboneMatchesTorch) {
+  expect_nhwc("backbone.global_pool4", net_->features.global_pool4);
+  expect_nhwc("backbone.stride4", net_->features.stride4);
+  expect_nhwc("backbone.stride8", net_->features.stride8);
 }
 
-// The arena holds every intermediate at once only if the plan found no reuse; the plan must do
-// better than the sum of all buffers and no worse than its own lower bound.
-TEST(GraphSegmentation, ArenaReusesMemory) {
-  Result<testing::SegmentationNetwork> net = testing::build_segmentation();
-  ASSERT_TRUE(net.ok()) << net.error().message;
-  const ArenaPlan& p = net->graph.plan();
+TEST_F(GraphSegmentation, MixtureMatchesTorch) {
+  const MixtureOutputs& m = net_->features.mixture;
+  ASSERT_TRUE(net_->features.has_mixture);
+  const Graph& g = net_->graph;
+  for (auto [what, id] : {std::pair{"mpm.mu", m.mu}, {"mpm.sigma", m.sigma}, {"mpm.rho", m.rho}}) {
+    const std::string name = std::string("seg.view0.") + what;
+    expect_parity(name, testing::compare_flat(*golden_, name, g.tensor(id)));
+  }
+  // pi = softmax over K of the logits; the background is the map's last channel.
+  const Tensor& logits = g.tensor(m.pi_logits);
+  std::vector<float> pi(static_cast<size_t>(logits.shape.elements()));
+  const Tensor pi_t{DType::kF32, logits.shape, pi.data(), {}};
+  ASSERT_TRUE(ops::softmax_ref(logits, pi_t).ok());
+  expect_parity("seg.view0.mpm.pi", testing::compare_nhwc(*golden_, "seg.view0.mpm.pi", pi_t));
+  const Tensor& map = g.tensor(m.map);
+  const int64_t k1 = map.shape[3], pixels = map.shape.elements() / k1;
+  std::vector<float> bg(static_cast<size_t>(pixels));
+  for (int64_t i = 0; i < pixels; ++i) bg[static_cast<size_t>(i)] = map.as<const float>()[i * k1 + k1 - 1];
+  const Tensor bg_t{DType::kF32, Shape{1, map.shape[1], map.shape[2], 1}, bg.data(), {}};
+  expect_parity("seg.view0.mpm.background", testing::compare_nhwc(*golden_, "seg.view0.mpm.background", bg_t));
+}
+
+TEST_F(GraphSegmentation, PyramidMatchesTorch) {
+  expect_nhwc("pyramid.p2", net_->features.p2);
+  expect_nhwc("pyramid.p3", net_->features.p3);
+  expect_nhwc("pyramid.p4", net_->features.p4);
+  expect_nhwc("pyramid.p5", net_->features.p5);
+}
+
+// The plan must reuse memory (far below the sum of all buffers) and cannot beat its lower bound.
+TEST_F(GraphSegmentation, ArenaReusesMemory) {
+  const ArenaPlan& p = net_->graph.plan();
   size_t sum = 0;
   for (size_t b : p.bytes) sum += b;
   EXPECT_GE(p.arena_bytes, p.peak_bytes);

@@ -17,7 +17,10 @@ Result<SegmentationNetwork> build_segmentation() {
   Layers l{b, out.weights};
   Result<SegmentationFeatures> f = add_segmentation_features(l, seg);
   if (!f) return f.error();
-  for (TensorId id : {f->global, f->global_pool4, f->stride4, f->stride8}) b.output(id);
+  for (TensorId id : {f->global, f->global_pool4, f->stride4, f->stride8, f->p2, f->p3, f->p4, f->p5}) b.output(id);
+  if (f->has_mixture)
+    for (TensorId id : {f->mixture.mu, f->mixture.sigma, f->mixture.rho, f->mixture.pi_logits, f->mixture.map})
+      b.output(id);
   Result<Graph> g = b.build(ops::xnn::kReadPadBytes, out.weights.owned_bytes());
   if (!g) return g.error();
   out.graph = std::move(*g);
