@@ -18,9 +18,9 @@ TensorId GraphBuilder::input(std::string name, const Shape& shape) {
   return id;
 }
 
-TensorId GraphBuilder::tensor(std::string name, const Shape& shape) {
+TensorId GraphBuilder::tensor(std::string name, const Shape& shape, DType dtype) {
   const int next = static_cast<int>(steps_.size());
-  Entry e{shape, BufferRequest{std::move(name), static_cast<size_t>(shape.elements()) * sizeof(float), next, next}};
+  Entry e{shape, dtype, BufferRequest{std::move(name), static_cast<size_t>(shape.elements()) * dtype_size(dtype), next, next}};
   tensors_.push_back(std::move(e));
   return static_cast<TensorId>(tensors_.size() - 1);
 }
@@ -65,7 +65,7 @@ Result<Graph> GraphBuilder::build(size_t read_pad, size_t weight_bytes) {
   Graph g;
   g.views_.reserve(tensors_.size());
   for (size_t i = 0; i < tensors_.size(); ++i) {
-    Result<Tensor> v = arena->view(i, DType::kF32, tensors_[i].shape);
+    Result<Tensor> v = arena->view(i, tensors_[i].dtype, tensors_[i].shape);
     if (!v) return with_context("graph tensor " + tensors_[i].request.name, v.error());
     g.views_.push_back(*v);
   }

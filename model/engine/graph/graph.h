@@ -47,8 +47,8 @@ class GraphBuilder {
  public:
   // A float tensor the graph writes before any step runs (the frame's input).
   TensorId input(std::string name, const Shape& shape);
-  // A float tensor written by the next step added.
-  TensorId tensor(std::string name, const Shape& shape);
+  // A tensor written by the next step added (float unless said otherwise).
+  TensorId tensor(std::string name, const Shape& shape, DType dtype = DType::kF32);
   // Appends a step reading `reads` and writing `writes` (each written tensor must have been made
   // by tensor() since the previous step, or be written in place by a step that also reads it).
   void step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Step run);
@@ -67,6 +67,7 @@ class GraphBuilder {
  private:
   struct Entry {
     Shape shape;
+    DType dtype = DType::kF32;
     BufferRequest request;
     bool output = false;
   };

@@ -2,6 +2,8 @@
 // input (tests/fixtures/tiny/test-seen, view 0) written by dfgap.golden, compared stage by stage.
 #include "model/engine/graph/segmentation.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <vector>
@@ -91,6 +93,45 @@ TEST_F(GraphSegmentation, PyramidMatchesTorch) {
   expect_nhwc("pyramid.p3", net_->features.p3);
   expect_nhwc("pyramid.p4", net_->features.p4);
   expect_nhwc("pyramid.p5", net_->features.p5);
+}
+
+// The proposals are a selection (top-n, NMS): the same set of boxes, each within the bound of
+// its torch counterpart, in torch's order except among near-ties. torch's topk and sort order
+// equal scores arbitrarily (detect/README.md), and scores 1e-7 apart may swap between two float
+// implementations; measured here: two adjacent pairs, one tied exactly, one 1.2e-7 apart.
+TEST_F(GraphSegmentation, RpnProposalsMatchTorch) {
+  constexpr double kNearTie = 1e-6;
+  const Graph& g = net_->graph;
+  const int32_t n = *g.tensor(net_->rpn.count).as<const int32_t>();
+  Result<Tensor> want = golden_->tensor("seg.view0.rpn.proposals");
+  ASSERT_TRUE(want.ok()) << want.error().message;
+  ASSERT_EQ(n, want->shape[0]);
+  const float *got = g.tensor(net_->rpn.boxes).as<const float>(), *ref = want->as<const float>();
+  const float* score = g.tensor(net_->rpn.scores).as<const float>();
+  double max_ref = 0;
+  for (int64_t i = 0; i < 4 * int64_t{n}; ++i) max_ref = std::max(max_ref, std::abs(double{ref[i]}));
+  auto row_diff = [&](int i, int j) {
+    double d = 0;
+    for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double{got[4 * i + c]} - ref[4 * j + c]));
+    return d;
+  };
+  std::vector<bool> taken(static_cast<size_t>(n));
+  double max_diff = 0;
+  int moved = 0;
+  for (int i = 0; i < n; ++i) {
+    int match = -1;
+    for (int j = 0; j < n && match < 0; ++j)
+      if (!taken[static_cast<size_t>(j)] && std::abs(double{score[i]} - score[j]) <= kNearTie &&
+          row_diff(i, j) <= kMaxRelative * max_ref)
+        match = j;
+    ASSERT_GE(match, 0) << "proposal " << i << " (score " << score[i] << ") is not among torch's near-tied rows";
+    taken[static_cast<size_t>(match)] = true;
+    max_diff = std::max(max_diff, row_diff(i, match));
+    moved += match != i;
+  }
+  std::printf("%-34s max|a-b| %.3g  max|b| %.3g  relative %.3g  (%d of %d rows swapped within near-ties)\n",
+              "seg.view0.rpn.proposals", max_diff, max_ref, max_diff / max_ref, moved, n);
+  EXPECT_LE(moved, 8);
 }
 
 // The plan must reuse memory (far below the sum of all buffers) and cannot beat its lower bound.

@@ -12,11 +12,15 @@ Result<SegmentationNetwork> build_segmentation() {
   const std::vector<std::string> convs = conv_weight_names(*file, kSegmentationConvModules);
   Result<WeightBlock> w = WeightBlock::load(std::move(*file), convs);
   if (!w) return w.error();
-  SegmentationNetwork out{std::move(*w), Graph{}, {}};
+  SegmentationNetwork out{std::move(*w), Graph{}, {}, {}};
   GraphBuilder b;
   Layers l{b, out.weights};
   Result<SegmentationFeatures> f = add_segmentation_features(l, seg);
   if (!f) return f.error();
+  const TensorId levels[] = {f->p2, f->p3, f->p4, f->p5};
+  Result<RpnOutputs> rpn = add_rpn(l, seg, levels);
+  if (!rpn) return rpn.error();
+  for (TensorId id : {rpn->boxes, rpn->scores, rpn->count}) b.output(id);
   for (TensorId id : {f->global, f->global_pool4, f->stride4, f->stride8, f->p2, f->p3, f->p4, f->p5}) b.output(id);
   if (f->has_mixture)
     for (TensorId id : {f->mixture.mu, f->mixture.sigma, f->mixture.rho, f->mixture.pi_logits, f->mixture.map})
@@ -25,6 +29,7 @@ Result<SegmentationNetwork> build_segmentation() {
   if (!g) return g.error();
   out.graph = std::move(*g);
   out.features = *f;
+  out.rpn = *rpn;
   return out;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // For the graph's tests: the shipped model's segmentation features built as a graph, with the
-// weights it reads (which must outlive it).
+// weights it reads (which must outlive it), and the RPN on its pyramid.
 #include "common/result.h"
+#include "model/engine/graph/rpn.h"
 #include "model/engine/graph/segmentation.h"
 
 namespace dfgap::engine::graph::testing {
@@ -10,6 +11,7 @@ struct SegmentationNetwork {
   WeightBlock weights;
   Graph graph;
   SegmentationFeatures features;
+  RpnOutputs rpn;
 };
 
 // model/weights/dfgap-edge.dfgap; the outputs kept alive to the end of the graph.
