@@ -1,5 +1,8 @@
 // After setup, running the assembled graph allocates nothing: every malloc-family call on any
 // thread during repeated runs is counted (model/engine/allocation_counter.cc, linked in).
+#include <chrono>
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "model/engine/allocation_counter.h"
@@ -33,14 +36,18 @@ TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) {
   fill();
   ASSERT_TRUE(net->graph.run().ok());  // warm-up
   bool ok = true;
+  constexpr int kRuns = 3;
+  const auto start = std::chrono::steady_clock::now();
   const long calls = count_allocations([&] {
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < kRuns; ++i) {
       fill();
       ok = net->graph.run().ok() && ok;
     }
   });
+  const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
   EXPECT_TRUE(ok);
   EXPECT_EQ(calls, 0);
+  std::printf("%d runs, %.0f ms per run (%zu steps)\n", kRuns, took.count() / kRuns, net->graph.steps());
 }
 
 }  // namespace
