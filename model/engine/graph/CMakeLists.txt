@@ -1,7 +1,7 @@
 # The DFGAP graph assembled from the engine's pieces: weights by state_dict name, batch norms
 # folded at setup, one planned arena, the reference kernels per step.
 add_library(dfgap_engine_graph graph.cc layers.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc)
-target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_detect)
+target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_engine_xnnpack dfgap_detect)
 
 # The golden tensors (4.6 MB for one view, too large to commit) are written at test time by the
 # real PyTorch model from the shipped weights, about 10 s on 2 cores.
@@ -15,7 +15,7 @@ set_tests_properties(GraphGolden PROPERTIES FIXTURES_SETUP graph_golden
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
 add_library(dfgap_engine_graph_testing STATIC golden.cc test_network.cc)
-target_link_libraries(dfgap_engine_graph_testing PUBLIC dfgap_engine_graph dfgap_engine_xnnpack)
+target_link_libraries(dfgap_engine_graph_testing PUBLIC dfgap_engine_graph)
 target_compile_definitions(dfgap_engine_graph_testing PRIVATE
                            DFGAP_GRAPH_GOLDEN_FILE="${DFGAP_GRAPH_GOLDEN_DIR}/golden.dfgm")
 

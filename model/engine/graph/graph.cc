@@ -37,6 +37,13 @@ void GraphBuilder::step(std::string name, std::vector<TensorId> reads, std::vect
   }
   step_names_.push_back(std::move(name));
   steps_.push_back(std::move(run));
+  factories_.emplace_back();
+}
+
+void GraphBuilder::step_at_build(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes,
+                                 StepFactory make) {
+  step(std::move(name), std::move(reads), std::move(writes), Step{});
+  factories_.back() = std::move(make);
 }
 
 void GraphBuilder::output(TensorId id) { tensors_[static_cast<size_t>(id)].output = true; }
@@ -68,6 +75,12 @@ Result<Graph> GraphBuilder::build(size_t read_pad, size_t weight_bytes) {
     Result<Tensor> v = arena->view(i, tensors_[i].dtype, tensors_[i].shape);
     if (!v) return with_context("graph tensor " + tensors_[i].request.name, v.error());
     g.views_.push_back(*v);
+  }
+  for (size_t i = 0; i < steps_.size(); ++i) {
+    if (!factories_[i]) continue;
+    Result<Step> made = factories_[i](g.views_);
+    if (!made) return with_context(step_names_[i], made.error());
+    steps_[i] = std::move(*made);
   }
   g.report_ = plan_report(requests, *plan, weight_bytes);
   g.plan_ = std::move(*plan);

@@ -22,6 +22,9 @@ namespace dfgap::engine::graph {
 using TensorId = int;
 // One step of the frame loop: reads and writes the views it was given ids of at build time.
 using Step = std::function<Status(std::span<const Tensor> views)>;
+// Makes a step once the views' arena addresses are known (at build): what an XNNPACK operator,
+// created and set up with fixed addresses, needs.
+using StepFactory = std::function<Result<Step>(std::span<const Tensor> views)>;
 
 class Graph {
  public:
@@ -52,6 +55,9 @@ class GraphBuilder {
   // Appends a step reading `reads` and writing `writes` (each written tensor must have been made
   // by tensor() since the previous step, or be written in place by a step that also reads it).
   void step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Step run);
+  // The same, with the step made at build() from the resolved views.
+  void step_at_build(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes,
+                     StepFactory make);
   // Keeps the tensor alive to the end of the graph: what the caller reads after run().
   void output(TensorId id);
   const Shape& shape(TensorId id) const { return tensors_[static_cast<size_t>(id)].shape; }
@@ -74,6 +80,7 @@ class GraphBuilder {
   std::vector<Entry> tensors_;
   std::vector<std::string> step_names_;
   std::vector<Step> steps_;
+  std::vector<StepFactory> factories_;  // parallel to steps_; empty where the step is made already
   std::vector<std::unique_ptr<float[]>> weights_;
 };
 

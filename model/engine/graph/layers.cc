@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 
 #include "model/engine/batch_norm_fold.h"
 #include "model/engine/ops/activation.h"
@@ -11,6 +12,7 @@
 #include "model/engine/ops/normalization.h"
 #include "model/engine/ops/pool.h"
 #include "model/engine/ops/resize.h"
+#include "model/engine/ops/xnnpack/conv2d.h"
 
 namespace dfgap::engine::graph {
 namespace {
@@ -78,6 +80,18 @@ Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, Te
   if (!out_shape) return with_context(conv, out_shape.error());
   const TensorId y = graph.tensor(conv, *out_shape);
   const bool biased = bias.data != nullptr;
+  if (xnnpack != nullptr) {
+    const ops::xnn::ThreadPool* pool = xnnpack;
+    graph.step_at_build(conv, {x}, {y}, [=](std::span<const Tensor> v) -> Result<Step> {
+      Result<ops::xnn::Operator> op = ops::xnn::conv2d_f32(*pool, p, v[static_cast<size_t>(x)], wt,
+                                                           biased ? &bias : nullptr, v[static_cast<size_t>(y)]);
+      if (!op) return op.error();
+      // Shared: a Step must be copyable, the operator is not.
+      auto shared = std::make_shared<ops::xnn::Operator>(std::move(*op));
+      return Step([shared](std::span<const Tensor>) { return shared->run(); });
+    });
+    return y;
+  }
   graph.step(conv, {x}, {y}, [=](std::span<const Tensor> v) {
     return ops::conv2d_ref(p, v[static_cast<size_t>(x)], wt, biased ? &bias : nullptr, v[static_cast<size_t>(y)]);
   });

@@ -13,6 +13,7 @@
 #include "model/engine/graph/graph.h"
 #include "model/engine/ops/channel_roll.h"
 #include "model/engine/ops/conv2d.h"
+#include "model/engine/ops/xnnpack/thread_pool.h"
 #include "model/engine/weight_block.h"
 
 namespace dfgap::engine::graph {
@@ -22,6 +23,9 @@ inline constexpr float kBatchNormEps = 1e-5f;  // nn.BatchNorm2d's default, whic
 struct Layers {
   GraphBuilder& graph;
   const WeightBlock& weights;
+  // When set, convolutions run as XNNPACK operators on this pool (created at build with the
+  // arena addresses; weights packed then); otherwise on the reference kernel.
+  const ops::xnn::ThreadPool* xnnpack = nullptr;
 
   // nn.Conv2d `conv` (bias if the file has one), then the nn.BatchNorm2d `bn` folded into it
   // (none when empty); p.relu fuses the ReLU after both.

@@ -25,8 +25,9 @@ TEST_F(GraphNoAllocation, HookSeesSetup) {
   EXPECT_GT(count_allocations([] { ASSERT_TRUE(testing::build_segmentation().ok()); }), 0);
 }
 
-TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) {
-  Result<testing::SegmentationNetwork> net = testing::build_segmentation();
+// Reference kernels only, then the convolutions on XNNPACK with 1 and 2 threads.
+void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
+  Result<testing::SegmentationNetwork> net = testing::build_segmentation(pool);
   ASSERT_TRUE(net.ok()) << net.error().message;
   const Tensor& image = net->graph.tensor(net->features.image);
   auto fill = [&] {
@@ -45,9 +46,19 @@ TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) {
     }
   });
   const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
-  EXPECT_TRUE(ok);
-  EXPECT_EQ(calls, 0);
-  std::printf("%d runs, %.0f ms per run (%zu steps)\n", kRuns, took.count() / kRuns, net->graph.steps());
+  EXPECT_TRUE(ok) << what;
+  EXPECT_EQ(calls, 0) << what;
+  std::printf("%s: %d runs, %.0f ms per run (%zu steps)\n", what, kRuns, took.count() / kRuns, net->graph.steps());
+}
+
+TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) { expect_no_allocation(nullptr, "reference"); }
+
+TEST_F(GraphNoAllocation, RepeatedRunsWithXnnpackAllocateNothing) {
+  for (size_t threads : {1u, 2u}) {
+    Result<ops::xnn::ThreadPool> pool = ops::xnn::ThreadPool::create(threads);
+    ASSERT_TRUE(pool.ok()) << pool.error().message;
+    expect_no_allocation(&*pool, threads == 1 ? "xnnpack conv, 1 thread" : "xnnpack conv, 2 threads");
+  }
 }
 
 }  // namespace

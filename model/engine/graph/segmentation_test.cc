@@ -19,14 +19,21 @@ namespace {
 
 constexpr double kMaxRelative = 1e-3;  // max |a - b| / max |b| per tensor (the task's bound)
 
-// Built and run once on the golden input for every test below.
-class GraphSegmentation : public ::testing::Test {
+// Built and run once on the golden input for every test of a suite: on the reference kernels, or
+// with the convolutions on XNNPACK (two threads).
+template <bool kXnnpack>
+class Parity : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     Result<ModelFile> g = ModelFile::open(testing::golden_path());
     ASSERT_TRUE(g.ok()) << g.error().message << " (ctest's GraphGolden writes it)";
     golden_ = std::make_unique<ModelFile>(std::move(*g));
-    Result<testing::SegmentationNetwork> n = testing::build_segmentation();
+    if (kXnnpack) {
+      Result<ops::xnn::ThreadPool> pool = ops::xnn::ThreadPool::create(2);
+      ASSERT_TRUE(pool.ok()) << pool.error().message;
+      pool_ = std::make_unique<ops::xnn::ThreadPool>(std::move(*pool));
+    }
+    Result<testing::SegmentationNetwork> n = testing::build_segmentation(pool_.get());
     ASSERT_TRUE(n.ok()) << n.error().message;
     net_ = std::make_unique<testing::SegmentationNetwork>(std::move(*n));
     const Graph& graph = net_->graph;
@@ -37,6 +44,7 @@ class GraphSegmentation : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     net_.reset();
+    pool_.reset();
     golden_.reset();
   }
   void SetUp() override {
@@ -54,19 +62,26 @@ class GraphSegmentation : public ::testing::Test {
     expect_parity(name, testing::compare_nhwc(*golden_, name, net_->graph.tensor(id)));
   }
 
-  static std::unique_ptr<ModelFile> golden_;
-  static std::unique_ptr<testing::SegmentationNetwork> net_;
-};
-std::unique_ptr<ModelFile> GraphSegmentation::golden_;
-std::unique_ptr<testing::SegmentationNetwork> GraphSegmentation::net_;
+  static inline std::unique_ptr<ModelFile> golden_;
+  static inline std::unique_ptr<ops::xnn::ThreadPool> pool_;
+  static inline std::unique_ptr<testing::SegmentationNetwork> net_;
 
-TEST_F(GraphSegmentation, BackboneMatchesTorch) {
+ public:
+  void backbone();
+  void mixture();
+  void pyramid();
+  void proposals();
+};
+
+template <bool kXnnpack>
+void Parity<kXnnpack>::backbone() {
   expect_nhwc("backbone.global_pool4", net_->features.global_pool4);
   expect_nhwc("backbone.stride4", net_->features.stride4);
   expect_nhwc("backbone.stride8", net_->features.stride8);
 }
 
-TEST_F(GraphSegmentation, MixtureMatchesTorch) {
+template <bool kXnnpack>
+void Parity<kXnnpack>::mixture() {
   const MixtureOutputs& m = net_->features.mixture;
   ASSERT_TRUE(net_->features.has_mixture);
   const Graph& g = net_->graph;
@@ -88,7 +103,8 @@ TEST_F(GraphSegmentation, MixtureMatchesTorch) {
   expect_parity("seg.view0.mpm.background", testing::compare_nhwc(*golden_, "seg.view0.mpm.background", bg_t));
 }
 
-TEST_F(GraphSegmentation, PyramidMatchesTorch) {
+template <bool kXnnpack>
+void Parity<kXnnpack>::pyramid() {
   expect_nhwc("pyramid.p2", net_->features.p2);
   expect_nhwc("pyramid.p3", net_->features.p3);
   expect_nhwc("pyramid.p4", net_->features.p4);
@@ -99,7 +115,8 @@ TEST_F(GraphSegmentation, PyramidMatchesTorch) {
 // its torch counterpart, in torch's order except among near-ties. torch's topk and sort order
 // equal scores arbitrarily (detect/README.md), and scores 1e-7 apart may swap between two float
 // implementations; measured here: two adjacent pairs, one tied exactly, one 1.2e-7 apart.
-TEST_F(GraphSegmentation, RpnProposalsMatchTorch) {
+template <bool kXnnpack>
+void Parity<kXnnpack>::proposals() {
   constexpr double kNearTie = 1e-6;
   const Graph& g = net_->graph;
   const int32_t n = *g.tensor(net_->rpn.count).as<const int32_t>();
@@ -133,6 +150,18 @@ TEST_F(GraphSegmentation, RpnProposalsMatchTorch) {
               "seg.view0.rpn.proposals", max_diff, max_ref, max_diff / max_ref, moved, n);
   EXPECT_LE(moved, 8);
 }
+
+using GraphSegmentation = Parity<false>;
+using GraphSegmentationXnnpack = Parity<true>;
+
+TEST_F(GraphSegmentation, BackboneMatchesTorch) { backbone(); }
+TEST_F(GraphSegmentation, MixtureMatchesTorch) { mixture(); }
+TEST_F(GraphSegmentation, PyramidMatchesTorch) { pyramid(); }
+TEST_F(GraphSegmentation, RpnProposalsMatchTorch) { proposals(); }
+TEST_F(GraphSegmentationXnnpack, BackboneMatchesTorch) { backbone(); }
+TEST_F(GraphSegmentationXnnpack, MixtureMatchesTorch) { mixture(); }
+TEST_F(GraphSegmentationXnnpack, PyramidMatchesTorch) { pyramid(); }
+TEST_F(GraphSegmentationXnnpack, RpnProposalsMatchTorch) { proposals(); }
 
 // The plan must reuse memory (far below the sum of all buffers) and cannot beat its lower bound.
 TEST_F(GraphSegmentation, ArenaReusesMemory) {

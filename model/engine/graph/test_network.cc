@@ -5,7 +5,7 @@
 
 namespace dfgap::engine::graph::testing {
 
-Result<SegmentationNetwork> build_segmentation() {
+Result<SegmentationNetwork> build_segmentation(const ops::xnn::ThreadPool* xnnpack) {
   Result<ModelFile> file = ModelFile::open(weights_path());
   if (!file) return file.error();
   const nlohmann::json seg = file->config()["seg"];
@@ -14,7 +14,7 @@ Result<SegmentationNetwork> build_segmentation() {
   if (!w) return w.error();
   SegmentationNetwork out{std::move(*w), Graph{}, {}, {}};
   GraphBuilder b;
-  Layers l{b, out.weights};
+  Layers l{b, out.weights, xnnpack};
   Result<SegmentationFeatures> f = add_segmentation_features(l, seg);
   if (!f) return f.error();
   const TensorId levels[] = {f->p2, f->p3, f->p4, f->p5};

@@ -14,7 +14,8 @@ struct SegmentationNetwork {
   RpnOutputs rpn;
 };
 
-// model/weights/dfgap-edge.dfgap; the outputs kept alive to the end of the graph.
-Result<SegmentationNetwork> build_segmentation();
+// model/weights/dfgap-edge.dfgap; the outputs kept alive to the end of the graph. xnnpack: run
+// the convolutions on XNNPACK on that pool (null: every step on the reference kernels).
+Result<SegmentationNetwork> build_segmentation(const ops::xnn::ThreadPool* xnnpack = nullptr);
 
 }  // namespace dfgap::engine::graph::testing
