@@ -42,7 +42,7 @@ struct Layers {
   Result<TensorId> upsample2(TensorId x);
   Result<TensorId> roll(TensorId x, ops::RollAxis axis, int sign);
   Result<TensorId> concat(TensorId a, TensorId b);
-  // In place: a += b (b of a's shape or a channel vector), a *= b; gelu(a) and relu(a).
+  // In place: a += b (b of a's shape or a channel vector); gelu(a).
   void add_into(TensorId a, TensorId b);
   void gelu(TensorId a);
   // (x - mean[c]) / std[c] as x * (1 / std) + (-mean / std), two steps in place.
