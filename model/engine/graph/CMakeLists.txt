@@ -28,6 +28,8 @@ function(dfgap_graph_test name)
 endfunction()
 
 dfgap_graph_test(engine_graph_test segmentation_test.cc)
+dfgap_test(engine_graph_builder_test graph_test.cc)
+target_link_libraries(engine_graph_builder_test PRIVATE dfgap_engine_graph_testing)
 # Its own binary: it replaces malloc for the whole process to count allocations.
 dfgap_graph_test(engine_graph_no_allocation_test no_allocation_test.cc
                  ${CMAKE_SOURCE_DIR}/model/engine/allocation_counter.cc)

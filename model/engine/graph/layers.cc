@@ -76,6 +76,12 @@ Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, Te
     wt.data = wf;
     bias.data = bf;
   }
+  const Shape& in = graph.shape(x);
+  if (in.rank != 4 || in[3] != wt.shape[3] * p.groups || cout % p.groups)
+    return Error{conv + ".weight " + std::to_string(cout) + "x" + std::to_string(wt.shape[1]) + "x" +
+                 std::to_string(wt.shape[2]) + "x" + std::to_string(wt.shape[3]) + " (groups " +
+                 std::to_string(p.groups) + ") does not take the " + std::to_string(in[in.rank - 1]) +
+                 " channels of " + graph.name(x)};
   Result<Shape> out_shape = ops::conv2d_output_shape(p, graph.shape(x), wt.shape);
   if (!out_shape) return with_context(conv, out_shape.error());
   const TensorId y = graph.tensor(conv, *out_shape);
