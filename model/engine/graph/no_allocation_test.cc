@@ -1,0 +1,65 @@
+// After setup, running the assembled graph allocates nothing: every malloc-family call on any
+// thread during repeated runs is counted (common/malloc_counter.h, which replaces malloc in this binary).
+#include <chrono>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "common/malloc_counter.h"
+#include "model/engine/graph/test_network.h"
+
+namespace dfgap::engine::graph {
+namespace {
+
+using dfgap::malloc_counter::allocations_in;
+
+class GraphNoAllocation : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!dfgap::malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
+  }
+};
+
+// The zero below proves something only if the hook sees the builder's own allocations.
+TEST_F(GraphNoAllocation, HookSeesSetup) {
+  EXPECT_GT(allocations_in([] { ASSERT_TRUE(testing::build_segmentation().ok()); }), 0);
+}
+
+// Reference kernels only, then the convolutions on XNNPACK with 1 and 2 threads.
+void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
+  Result<testing::SegmentationNetwork> net = testing::build_segmentation(pool);
+  ASSERT_TRUE(net.ok()) << net.error().message;
+  const Tensor& image = net->graph.tensor(net->features.image);
+  auto fill = [&] {
+    float* x = image.as<float>();
+    for (int64_t i = 0; i < image.shape.elements(); ++i) x[i] = static_cast<float>(i % 251) / 250.0f;
+  };
+  fill();
+  ASSERT_TRUE(net->graph.run().ok());  // warm-up
+  bool ok = true;
+  constexpr int kRuns = 3;
+  const auto start = std::chrono::steady_clock::now();
+  const long calls = allocations_in([&] {
+    for (int i = 0; i < kRuns; ++i) {
+      fill();
+      ok = net->graph.run().ok() && ok;
+    }
+  });
+  const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
+  EXPECT_TRUE(ok) << what;
+  EXPECT_EQ(calls, 0) << what;
+  std::printf("%s: %d runs, %.0f ms per run (%zu steps)\n", what, kRuns, took.count() / kRuns, net->graph.steps());
+}
+
+TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) { expect_no_allocation(nullptr, "reference"); }
+
+TEST_F(GraphNoAllocation, RepeatedRunsWithXnnpackAllocateNothing) {
+  for (size_t threads : {1u, 2u}) {
+    Result<ops::xnn::ThreadPool> pool = ops::xnn::ThreadPool::create(threads);
+    ASSERT_TRUE(pool.ok()) << pool.error().message;
+    expect_no_allocation(&*pool, threads == 1 ? "xnnpack conv, 1 thread" : "xnnpack conv, 2 threads");
+  }
+}
+
+}  // namespace
+}  // namespace dfgap::engine::graph
