@@ -23,7 +23,7 @@ target_link_libraries(dfgap_engine_ops_testing PUBLIC dfgap_engine_ops dfgap_dat
 dfgap_test(engine_ops_reference_test conv2d_test.cc linear_test.cc quantized_test.cc
            normalization_test.cc activation_test.cc attention_test.cc channel_roll_test.cc
            resize_test.cc pool_test.cc elementwise_test.cc convert_test.cc)
-target_link_libraries(engine_ops_reference_test PRIVATE dfgap_engine_ops_testing)
+target_link_libraries(engine_ops_reference_test PRIVATE dfgap_engine_ops_testing dfgap_engine_core)
 
 dfgap_test(engine_ops_xnnpack_test xnnpack/test_pools.cc xnnpack/thread_pool_test.cc
            xnnpack/conv2d_test.cc xnnpack/linear_test.cc xnnpack/activation_test.cc

@@ -64,21 +64,4 @@ Status batchnorm_ref(const BatchNormParams& bn, const Tensor& input, const Tenso
   return Status::Ok();
 }
 
-Status fold_batchnorm(const BatchNormParams& bn, const Tensor& weights, const Tensor& bias) {
-  if (Status s = check_tensor(weights, DType::kF32, -1, "fold_batchnorm weights"); !s) return s;
-  const int64_t c = weights.shape[0], per = weights.shape.elements() / c;
-  if (Status s = check_channel_vector(&bias, c, "fold_batchnorm bias"); !s) return s;
-  if (Status s = check_bn(bn, c); !s) return s;
-  const float *mean = bn.mean->as<const float>(), *var = bn.var->as<const float>();
-  const float *g = bn.gamma->as<const float>(), *b = bn.beta->as<const float>();
-  float* w = weights.as<float>();
-  float* bb = bias.as<float>();
-  for (int64_t o = 0; o < c; ++o) {
-    const float s = g[o] / std::sqrt(var[o] + bn.eps);
-    for (int64_t i = 0; i < per; ++i) w[o * per + i] *= s;
-    bb[o] = (bb[o] - mean[o]) * s + b[o];
-  }
-  return Status::Ok();
-}
-
 }  // namespace dfgap::engine::ops

@@ -20,9 +20,6 @@ struct BatchNormParams {
   float eps = 1e-5f;
 };
 Status batchnorm_ref(const BatchNormParams& bn, const Tensor& input, const Tensor& output);
-
-// Folds BN into conv weights OHWI (or linear [out, in]) and bias [out], in place, at load:
-// w[o] *= gamma[o] / sqrt(var[o] + eps), b[o] = (b[o] - mean[o]) * that + beta[o].
-Status fold_batchnorm(const BatchNormParams& bn, const Tensor& weights, const Tensor& bias);
+// (Folding a BN into the conv before it is done at load: model/engine/batch_norm_fold.h.)
 
 }  // namespace dfgap::engine::ops

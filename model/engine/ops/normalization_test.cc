@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "model/engine/batch_norm_fold.h"
 #include "model/engine/ops/conv2d.h"
 #include "model/engine/ops/test_util.h"
 
@@ -45,20 +46,16 @@ TEST(BatchNormRef, AfterConvMatchesTorchEval) {
   EXPECT_TRUE(testing::all_close(y.data, c.want.data, 1e-5, 1e-5));
 }
 
-TEST(BatchNormRef, FoldedIntoConvMatchesConvThenBn) {
+// The fold the graph does at load (model/engine/batch_norm_fold.h), against torch's conv + BN.
+TEST(BatchNormRef, LoadTimeFoldMatchesTorchEval) {
   ConvBn c;
-  ASSERT_TRUE(fold_batchnorm(c.bn(), c.w.t, c.b.t).ok());
+  Owned<float> w(c.w.t.shape), b(c.b.t.shape);
+  ASSERT_TRUE(fold_batch_norm(c.w.data, c.b.data, c.gamma.data, c.beta.data, c.mean.data, c.var.data, 1e-5f,
+                              w.data, b.data)
+                  .ok());
   Owned<float> y(c.want.t.shape);
-  ASSERT_TRUE(conv2d_ref(same3x3(), c.x.t, c.w.t, &c.b.t, y.t).ok());
+  ASSERT_TRUE(conv2d_ref(same3x3(), c.x.t, w.t, &b.t, y.t).ok());
   EXPECT_TRUE(testing::all_close(y.data, c.want.data, 1e-5, 1e-5));
-}
-
-TEST(BatchNormRef, FoldRefusesAMismatchedBias) {
-  ConvBn c;
-  Owned<float> short_bias(Shape{5});
-  Status s = fold_batchnorm(c.bn(), c.w.t, short_bias.t);
-  ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.error().message.find("fold_batchnorm bias"), std::string::npos) << s.error().message;
 }
 
 }  // namespace
