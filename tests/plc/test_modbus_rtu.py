@@ -89,15 +89,17 @@ class Rtu(unittest.TestCase):
         self.assertIn("modbus rtu on " + pty.server + ", 19200 8E1, slave 1", d.output())
 
     def test_handshake_with_pymodbus(self):
+        # Processing takes 1 s so that BUSY is still up when the next request arrives: with 100 ms
+        # the check failed once on a machine loaded with builds (the read came after the result).
         with PtyPair() as pty, Demo("--rtu", pty.server, "--slave", "17", "--baud", "115200", "--parity", "N",
-                                     "--stop-bits", "2", "--process-ms", "100", tcp=False) as d:
+                                     "--stop-bits", "2", "--process-ms", "1000", tcp=False) as d:
             c = serial_client(pty.client, baudrate=115200, parity="N", stopbits=2)
             c.write_register(peer.CONTROL, peer.CTL_TRIGGER_ENABLE, slave=17)
             self.assertTrue(regs(c, peer.STATUS, 1, 17)[0] & peer.ST_READY)
             c.write_register(peer.CONTROL, peer.CTL_TRIGGER_ENABLE | peer.CTL_TRIGGER, slave=17)
             st = regs(c, peer.STATUS, 1, 17)[0]
             self.assertTrue(st & peer.ST_BUSY, hex(st))
-            deadline = time.monotonic() + 5
+            deadline = time.monotonic() + 10
             while not regs(c, peer.STATUS, 1, 17)[0] & peer.ST_RESULT_VALID:
                 self.assertLess(time.monotonic(), deadline)
                 time.sleep(0.01)
