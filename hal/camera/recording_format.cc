@@ -1,30 +1,14 @@
 #include "hal/camera/recording_format.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 
+#include "common/crc32.h"
+#include "common/little_endian.h"
+
 namespace dfgap::camera {
 namespace {
-
-void put32(uint8_t* p, uint32_t v) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
-}
-void put64(uint8_t* p, uint64_t v) {
-  for (int i = 0; i < 8; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
-}
-uint32_t get32(const uint8_t* p) {
-  uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= uint32_t{p[i]} << (8 * i);
-  return v;
-}
-uint64_t get64(const uint8_t* p) {
-  uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= uint64_t{p[i]} << (8 * i);
-  return v;
-}
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -32,38 +16,27 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
-uint32_t crc32_of(std::span<const uint8_t> bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  // zlib takes uInt lengths: feed large payloads in pieces.
-  size_t done = 0;
-  while (done < bytes.size()) {
-    const size_t n = std::min<size_t>(bytes.size() - done, 1u << 30);
-    crc = crc32(crc, bytes.data() + done, static_cast<uInt>(n));
-    done += n;
-  }
-  return static_cast<uint32_t>(crc);
-}
 
 // Segment header: magic[8] version u32, index u32, created_unix_ns i64, reserved u32, crc u32.
 void encode_segment_header(const SegmentHeader& h, std::span<uint8_t, kSegmentHeaderBytes> out) {
   uint8_t* p = out.data();
   std::memcpy(p, kSegmentMagic.data(), 8);
-  put32(p + 8, kRecordingVersion);
-  put32(p + 12, h.index);
-  put64(p + 16, static_cast<uint64_t>(h.created_unix_ns));
-  put32(p + 24, 0);
-  put32(p + 28, crc32_of({p, 28}));
+  store_le32(p + 8, kRecordingVersion);
+  store_le32(p + 12, h.index);
+  store_le64(p + 16, static_cast<uint64_t>(h.created_unix_ns));
+  store_le32(p + 24, 0);
+  store_le32(p + 28, crc32_of({p, 28}));
 }
 
 Result<SegmentHeader> decode_segment_header(std::span<const uint8_t, kSegmentHeaderBytes> in) {
   const uint8_t* p = in.data();
   if (std::memcmp(p, kSegmentMagic.data(), 8) != 0) return Error{"not a recording segment (bad magic)"};
-  if (get32(p + 28) != crc32_of({p, 28})) return Error{"segment header CRC mismatch"};
-  const uint32_t version = get32(p + 8);
+  if (load_le32(p + 28) != crc32_of({p, 28})) return Error{"segment header CRC mismatch"};
+  const uint32_t version = load_le32(p + 8);
   if (version != kRecordingVersion)
     return Error{"segment version " + std::to_string(version) + ", this reader knows " +
                  std::to_string(kRecordingVersion)};
-  return SegmentHeader{get32(p + 12), static_cast<int64_t>(get64(p + 16))};
+  return SegmentHeader{load_le32(p + 12), static_cast<int64_t>(load_le64(p + 16))};
 }
 
 RecordHeader record_header_for(const Frame& f) {
@@ -85,35 +58,35 @@ RecordHeader record_header_for(const Frame& f) {
 void encode_record_header(const RecordHeader& h, std::span<uint8_t, kRecordHeaderBytes> out) {
   uint8_t* p = out.data();
   std::memcpy(p, kRecordMagic.data(), 4);
-  put32(p + 4, kRecordHeaderBytes);
-  put64(p + 8, h.sequence);
-  put64(p + 16, static_cast<uint64_t>(h.t_monotonic_ns));
-  put64(p + 24, static_cast<uint64_t>(h.t_driver_ns));
-  put32(p + 32, h.width);
-  put32(p + 36, h.height);
-  put32(p + 40, h.fourcc);
-  put32(p + 44, h.stride);
-  put32(p + 48, h.payload_bytes);
-  put32(p + 52, h.payload_crc);
-  put32(p + 56, 0);
-  put32(p + 60, crc32_of({p, 60}));
+  store_le32(p + 4, kRecordHeaderBytes);
+  store_le64(p + 8, h.sequence);
+  store_le64(p + 16, static_cast<uint64_t>(h.t_monotonic_ns));
+  store_le64(p + 24, static_cast<uint64_t>(h.t_driver_ns));
+  store_le32(p + 32, h.width);
+  store_le32(p + 36, h.height);
+  store_le32(p + 40, h.fourcc);
+  store_le32(p + 44, h.stride);
+  store_le32(p + 48, h.payload_bytes);
+  store_le32(p + 52, h.payload_crc);
+  store_le32(p + 56, 0);
+  store_le32(p + 60, crc32_of({p, 60}));
 }
 
 Result<RecordHeader> decode_record_header(std::span<const uint8_t, kRecordHeaderBytes> in) {
   const uint8_t* p = in.data();
   if (std::memcmp(p, kRecordMagic.data(), 4) != 0) return Error{"not a frame record (bad magic)"};
-  if (get32(p + 60) != crc32_of({p, 60})) return Error{"frame record header CRC mismatch"};
-  if (get32(p + 4) != kRecordHeaderBytes) return Error{"frame record header size " + std::to_string(get32(p + 4))};
+  if (load_le32(p + 60) != crc32_of({p, 60})) return Error{"frame record header CRC mismatch"};
+  if (load_le32(p + 4) != kRecordHeaderBytes) return Error{"frame record header size " + std::to_string(load_le32(p + 4))};
   RecordHeader h;
-  h.sequence = get64(p + 8);
-  h.t_monotonic_ns = static_cast<int64_t>(get64(p + 16));
-  h.t_driver_ns = static_cast<int64_t>(get64(p + 24));
-  h.width = get32(p + 32);
-  h.height = get32(p + 36);
-  h.fourcc = get32(p + 40);
-  h.stride = get32(p + 44);
-  h.payload_bytes = get32(p + 48);
-  h.payload_crc = get32(p + 52);
+  h.sequence = load_le64(p + 8);
+  h.t_monotonic_ns = static_cast<int64_t>(load_le64(p + 16));
+  h.t_driver_ns = static_cast<int64_t>(load_le64(p + 24));
+  h.width = load_le32(p + 32);
+  h.height = load_le32(p + 36);
+  h.fourcc = load_le32(p + 40);
+  h.stride = load_le32(p + 44);
+  h.payload_bytes = load_le32(p + 48);
+  h.payload_crc = load_le32(p + 52);
   if (h.width == 0 || h.height == 0 || h.width > 16384 || h.height > 16384)
     return Error{"frame record size " + std::to_string(h.width) + "x" + std::to_string(h.height)};
   return h;

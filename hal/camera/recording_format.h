@@ -42,8 +42,6 @@ struct RecordHeader {
   uint32_t payload_crc = 0;
 };
 
-uint32_t crc32_of(std::span<const uint8_t> bytes);
-
 void encode_segment_header(const SegmentHeader& header, std::span<uint8_t, kSegmentHeaderBytes> out);
 Result<SegmentHeader> decode_segment_header(std::span<const uint8_t, kSegmentHeaderBytes> in);
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/crc32.h"
 #include "hal/camera/test_util.h"
 
 namespace dfgap::camera {

@@ -12,6 +12,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/crc32.h"
+
 namespace dfgap::camera {
 namespace {
 

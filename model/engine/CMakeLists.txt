@@ -2,15 +2,13 @@
 add_library(dfgap_tensor INTERFACE)
 target_link_libraries(dfgap_tensor INTERFACE dfgap_common)
 
-find_package(ZLIB REQUIRED)
-
 # What the graph is built on: the checked model file, its weights as the kernels read them, and
 # the planned activation arena (docs/engine.md).
 set(DFGAP_ENGINE_CORE_SOURCES
     file_bytes.cc strict_json.cc python_format.cc model_file.cc
     weight_layout.cc weight_block.cc batch_norm_fold.cc arena_planner.cc arena.cc)
 add_library(dfgap_engine_core ${DFGAP_ENGINE_CORE_SOURCES})
-target_link_libraries(dfgap_engine_core PUBLIC dfgap_tensor ZLIB::ZLIB)
+target_link_libraries(dfgap_engine_core PUBLIC dfgap_tensor)
 
 add_executable(dfgap-model-info model_info_main.cc)
 target_link_libraries(dfgap-model-info PRIVATE dfgap_engine_core CLI11::CLI11)
@@ -33,7 +31,7 @@ if(DFGAP_FUZZ)
   set(DFGAP_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
   target_compile_options(dfgap_model_file_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
   target_link_options(dfgap_model_file_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
-  target_link_libraries(dfgap_model_file_fuzz PRIVATE dfgap_tensor ZLIB::ZLIB)
+  target_link_libraries(dfgap_model_file_fuzz PRIVATE dfgap_tensor)
 endif()
 
 add_subdirectory(ops)

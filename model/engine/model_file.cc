@@ -1,7 +1,5 @@
 #include "model/engine/model_file.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +9,8 @@
 #include <string>
 #include <utility>
 
+#include "common/crc32.h"
+#include "common/little_endian.h"
 #include "model/engine/python_format.h"
 #include "model/engine/strict_json.h"
 
@@ -40,13 +40,6 @@ constexpr DTypeInfo kDTypes[] = {
     {"u8", DType::kU8, 1, true, 0, 255},
     {"i32", DType::kI32, 4, true, std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::max()},
 };
-
-uint32_t le32(const std::byte* p) {
-  uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<uint32_t>(p[i]);
-  return v;
-}
-uint64_t le64(const std::byte* p) { return (static_cast<uint64_t>(le32(p + 4)) << 32) | le32(p); }
 
 std::string hex32(uint32_t v, bool pad) {
   char buf[16];
@@ -139,11 +132,6 @@ float to_float32(double d) {
 
 }  // namespace
 
-uint32_t crc32_of(std::span<const std::byte> bytes) {
-  return static_cast<uint32_t>(
-      ::crc32_z(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<z_size_t>(bytes.size())));
-}
-
 Result<ModelFile> ModelFile::open(const std::string& path) {
   auto bytes = FileBytes::map(path);
   if (!bytes) return with_context(path, bytes.error());
@@ -175,16 +163,16 @@ Result<ModelFile> ModelFile::validate(FileBytes bytes, const std::string& path) 
   }
   const std::byte* p = b.data();
   ModelHeader h;
-  h.version = le32(p + 8);
-  h.header_size = le32(p + 12);
-  h.flags = le32(p + 16);
-  h.tensor_count = le32(p + 20);
-  h.json_offset = le64(p + 24);
-  h.json_size = le64(p + 32);
-  h.data_offset = le64(p + 40);
-  h.data_size = le64(p + 48);
-  h.checksum = le32(p + 56);
-  h.header_checksum = le32(p + 60);
+  h.version = load_le32(p + 8);
+  h.header_size = load_le32(p + 12);
+  h.flags = load_le32(p + 16);
+  h.tensor_count = load_le32(p + 20);
+  h.json_offset = load_le64(p + 24);
+  h.json_size = load_le64(p + 32);
+  h.data_offset = load_le64(p + 40);
+  h.data_size = load_le64(p + 48);
+  h.checksum = load_le32(p + 56);
+  h.header_checksum = load_le32(p + 60);
   if (h.version != 1)
     return bad("unsupported format version " + std::to_string(h.version) + " (this reader reads version 1)");
   if (h.header_size != kHeaderSize)

@@ -86,7 +86,4 @@ class ModelFile {
   static Result<ModelFile> validate(FileBytes bytes, const std::string& path);
 };
 
-// CRC-32 as zlib computes it (the format's checksums).
-uint32_t crc32_of(std::span<const std::byte> bytes);
-
 }  // namespace dfgap::engine

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "common/crc32.h"
+#include "common/little_endian.h"
 #include "model/engine/model_file.h"
 #include "model/engine/weight_block.h"
 
@@ -31,10 +33,6 @@ void touch(const dfgap::engine::ModelFile& m) {
   }
 }
 
-void put32(std::vector<std::byte>& b, size_t at, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + static_cast<size_t>(i)] = static_cast<std::byte>(v >> (8 * i));
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -42,8 +40,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (auto m = dfgap::engine::ModelFile::open_bytes(bytes, "fuzz")) touch(*m);
   if (size < 64) return 0;
   std::vector<std::byte> fixed(bytes.begin(), bytes.end());
-  put32(fixed, 56, dfgap::engine::crc32_of(std::span<const std::byte>(fixed).subspan(64)));
-  put32(fixed, 60, dfgap::engine::crc32_of(std::span<const std::byte>(fixed).first(60)));
+  dfgap::store_le32(&fixed[56], dfgap::crc32_of(std::span<const std::byte>(fixed).subspan(64)));
+  dfgap::store_le32(&fixed[60], dfgap::crc32_of(std::span<const std::byte>(fixed).first(60)));
   auto m = dfgap::engine::ModelFile::open_bytes(fixed, "fuzz");
   if (!m) return 0;
   touch(*m);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/crc32.h"
 #include "model/engine/python_format.h"
 #include "model/engine/strict_json.h"
 #include "model/engine/test_scripts.h"
