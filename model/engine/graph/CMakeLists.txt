@@ -1,6 +1,7 @@
 # The DFGAP graph assembled from the engine's pieces: weights by state_dict name, batch norms
 # folded at setup, one planned arena, the reference kernels per step.
-add_library(dfgap_engine_graph graph.cc layers.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc)
+add_library(dfgap_engine_graph graph.cc layers.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc
+            live_rows.cc roi_pool.cc box_head.cc mask_head.cc part_masks.cc)
 target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_engine_xnnpack dfgap_detect)
 
 # The golden tensors (4.6 MB for one view, too large to commit) are written at test time by the
@@ -9,7 +10,7 @@ set(DFGAP_GRAPH_GOLDEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/golden)
 add_test(NAME GraphGolden
          COMMAND /usr/bin/python3 -m dfgap.golden --model ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge.dfgap
                  --split ${CMAKE_SOURCE_DIR}/tests/fixtures/tiny/test-seen --views 1 --parts 1 --other-parts 1
-                 --out ${DFGAP_GRAPH_GOLDEN_DIR}
+                 --score-threshold 0.01 --out ${DFGAP_GRAPH_GOLDEN_DIR}
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/model/train)
 set_tests_properties(GraphGolden PROPERTIES FIXTURES_SETUP graph_golden
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
@@ -28,6 +29,7 @@ function(dfgap_graph_test name)
 endfunction()
 
 dfgap_graph_test(engine_graph_test segmentation_test.cc)
+dfgap_graph_test(engine_graph_detection_test detection_test.cc)
 dfgap_test(engine_graph_builder_test graph_test.cc)
 target_link_libraries(engine_graph_builder_test PRIVATE dfgap_engine_graph_testing)
 # Its own binary: it replaces malloc for the whole process to count allocations.

@@ -1,11 +1,14 @@
 // After setup, running the assembled graph allocates nothing: every malloc-family call on any
 // thread during repeated runs is counted (common/malloc_counter.h, which replaces malloc in this binary).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/malloc_counter.h"
+#include "model/engine/graph/golden.h"
 #include "model/engine/graph/test_network.h"
 
 namespace dfgap::engine::graph {
@@ -25,17 +28,25 @@ TEST_F(GraphNoAllocation, HookSeesSetup) {
   EXPECT_GT(allocations_in([] { ASSERT_TRUE(testing::build_segmentation().ok()); }), 0);
 }
 
-// Reference kernels only, then the convolutions on XNNPACK with 1 and 2 threads.
+// Reference kernels only, then the convolutions on XNNPACK with 1 and 2 threads. The golden
+// input with the golden file's score threshold, so the RoI heads have detections to work on:
+// every step of the heads runs (a frame without detections would skip the mask head's work).
 void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
-  Result<testing::SegmentationNetwork> net = testing::build_segmentation(pool);
+  Result<ModelFile> golden = ModelFile::open(testing::golden_path());
+  ASSERT_TRUE(golden.ok()) << golden.error().message << " (ctest's GraphGolden writes it)";
+  Result<testing::HeadOptions> heads = testing::golden_head_options(*golden);
+  ASSERT_TRUE(heads.ok()) << heads.error().message;
+  Result<testing::SegmentationNetwork> net = testing::build_segmentation(pool, *heads);
   ASSERT_TRUE(net.ok()) << net.error().message;
   const Tensor& image = net->graph.tensor(net->features.image);
-  auto fill = [&] {
-    float* x = image.as<float>();
-    for (int64_t i = 0; i < image.shape.elements(); ++i) x[i] = static_cast<float>(i % 251) / 250.0f;
-  };
-  fill();
+  ASSERT_TRUE(testing::load_nhwc(*golden, "seg.view0.input", image).ok());
+  const std::vector<float> frame(image.as<const float>(), image.as<const float>() + image.shape.elements());
+  auto fill = [&] { std::copy(frame.begin(), frame.end(), image.as<float>()); };
   ASSERT_TRUE(net->graph.run().ok());  // warm-up
+  const int32_t detections = *net->graph.tensor(net->detections.count).as<const int32_t>();
+  const int32_t parts = *net->graph.tensor(net->parts.count).as<const int32_t>();
+  ASSERT_GT(detections, 0) << what;
+  ASSERT_GT(parts, 0) << what;
   bool ok = true;
   constexpr int kRuns = 3;
   const auto start = std::chrono::steady_clock::now();
@@ -48,7 +59,8 @@ void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
   const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
   EXPECT_TRUE(ok) << what;
   EXPECT_EQ(calls, 0) << what;
-  std::printf("%s: %d runs, %.0f ms per run (%zu steps)\n", what, kRuns, took.count() / kRuns, net->graph.steps());
+  std::printf("%s: %d runs, %.0f ms per run (%zu steps, %d detections, %d part masks)\n", what, kRuns,
+              took.count() / kRuns, net->graph.steps(), detections, parts);
 }
 
 TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) { expect_no_allocation(nullptr, "reference"); }

@@ -1,7 +1,7 @@
 """Golden inputs and outputs of every stage for the C++ parity tests:
 
     /usr/bin/python3 -m dfgap.golden --model FILE.dfgm --split DIR --views 2 --out DIR
-        [--parts 3] [--other-parts 2] [--threads 1]
+        [--parts 3] [--other-parts 2] [--score-threshold T]
 
 Writes DIR/golden.dfgm, one model-format file (docs/model-format.md) of named float32 / int32
 tensors whose meta section says what each tensor is, for which view, and the tolerance a C++
@@ -14,6 +14,10 @@ first --parts detected parts (the ground-truth parts if nothing is detected) the
 their geometry and class, the ViT's CLS and patch tokens, keypoints, depths, 3D keypoints, their
 encodings, R, t and the log-variances. Later views have only the stage inputs (network input,
 crops, geometry, class) and final outputs (detections, poses) for --other-parts parts.
+
+--score-threshold replaces the RoI heads' detection score threshold (config seg.score_threshold)
+for these runs, recorded in meta.golden.options.score_threshold: an early model's detections can
+all score below the configured threshold, which leaves the heads nothing to compare.
 
 Tolerances: the same inputs run three times, float32 with 1 thread (the recorded values), float32
 with 2 threads (another summation order in the parallel kernels) and float64 (nearly exact). A
@@ -321,6 +325,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--out", required=True, help="output directory (created); the file is golden.dfgm")
     ap.add_argument("--parts", type=int, default=3, help="parts posed on view 0")
     ap.add_argument("--other-parts", type=int, default=2, help="parts posed on the other views")
+    ap.add_argument("--score-threshold", type=float, default=None,
+                    help="detection score threshold for these runs (default: the model's seg.score_threshold)")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     from .onnx_export import load
@@ -331,6 +337,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         if seg is None or pose is None:
             raise InputError(f"{args.model}: golden tensors need both stages, the file has "
                              f"{'seg' if seg is not None else 'pose'} only")
+        if args.score_threshold is not None:
+            seg.roi_heads.score_thresh = args.score_threshold
         tensors, golden = build(cfg, seg, pose, args.split, args.views, args.parts, args.other_parts,
                                 log=lambda m: print(m, file=sys.stderr))
     except (ModelFileError, InputError, ValueError) as e:  # dataset errors are ValueErrors
@@ -338,7 +346,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         return 2
     try:
         path = write(args.out, tensors, cfg, golden, args.model, args.split,
-                     {"views": args.views, "parts": args.parts, "other_parts": args.other_parts})
+                     {"views": args.views, "parts": args.parts, "other_parts": args.other_parts,
+                      "score_threshold": float(seg.roi_heads.score_thresh)})
     except OSError as e:
         print(f"dfgap.golden: error: {args.out}: cannot write ({e.strerror or e})", file=sys.stderr)
         return 1

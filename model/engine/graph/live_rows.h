@@ -1,0 +1,28 @@
+#pragma once
+// Dense layers over the live rows of a batch the arena holds for the worst case: the RoI heads'
+// batches are sized by configuration (post-NMS proposals, detections per image) while the rows
+// that hold a box this frame are counted by an int32 [1] tensor (the RPN's or the detections'
+// count). Shapes are checked once at build; the step then cannot fail.
+#include <string>
+
+#include "common/result.h"
+#include "model/engine/graph/layers.h"
+
+namespace dfgap::engine::graph {
+
+// nn.Linear (weight [out, in], bias [out]) over x [rows, ...], each row flattened to its `in`
+// values -> [rows, out], on the reference kernel over the first count rows only.
+Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const Tensor& weight, const Tensor& bias,
+                                  TensorId x, TensorId count, bool relu);
+
+// nn.Conv2d (weight OHWI, bias [out]) over x [rows, H, W, C]. Reference kernels: the first
+// count rows only. With l.xnnpack the operator is set up once for the whole batch (XNNPACK
+// fixes the batch at setup), so it costs the worst case every frame; the RoIAlign steps zero
+// the rows past the count, so those rows hold finite values.
+Result<TensorId> live_rows_conv(Layers& l, const std::string& name, const Tensor& weight, const Tensor& bias,
+                                TensorId x, TensorId count, ops::Conv2dParams p);
+
+// The live count read from an int32 [1] tensor, clamped to [0, rows].
+int64_t live_rows(const Tensor& count, int64_t rows);
+
+}  // namespace dfgap::engine::graph
