@@ -6,7 +6,10 @@
 
 #include "model/engine/aligned_block.h"
 #include "model/engine/graph/golden.h"
+#include "model/engine/graph/box_head.h"
 #include "model/engine/graph/layers.h"
+#include "model/engine/graph/mask_head.h"
+#include "model/engine/graph/part_masks.h"
 #include "model/engine/graph/segmentation.h"
 #include "model/engine/ops/elementwise.h"
 
@@ -131,6 +134,40 @@ TEST_F(GraphLayers, BadConfigIsRefused) {
   Result<SegmentationFeatures> f = add_segmentation_features(l, nlohmann::json{{"image_size", 100}, {"norm_eps", 1e-3}});
   ASSERT_FALSE(f.ok());
   EXPECT_NE(f.error().message.find("multiple of 32"), std::string::npos) << f.error().message;
+}
+
+// The heads' conv list takes the mask head's Conv2d's and the 1x1 logits, never conv5_mask.
+TEST_F(GraphLayers, DetectionConvNamesLeaveTheTransposedConv) {
+  Result<ModelFile> file = ModelFile::open(testing::weights_path());
+  ASSERT_TRUE(file.ok()) << file.error().message;
+  const std::vector<std::string> names = conv_weight_names(*file, kDetectionConvModules);
+  EXPECT_NE(std::find(names.begin(), names.end(), "seg.roi_heads.mask_head.0.0.weight"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "seg.roi_heads.mask_predictor.mask_fcn_logits.weight"), names.end());
+  for (const std::string& n : names) EXPECT_EQ(n.find("conv5_mask"), std::string::npos) << n;
+}
+
+// A pyramid of other channels than the model's is refused at setup, naming fc6; so are a config
+// without detections_per_image and a part count of zero.
+TEST_F(GraphLayers, HeadsRefuseWhatTheModelCannotTake) {
+  GraphBuilder b;
+  Layers l{b, *weights_};
+  const TensorId levels[] = {b.input("p2", Shape{1, 64, 64, 32}), b.input("p3", Shape{1, 32, 32, 32}),
+                             b.input("p4", Shape{1, 16, 16, 32})};
+  RpnOutputs rpn{b.input("proposals", Shape{200, 4}), b.input("scores", Shape{200}), b.input("count", Shape{1})};
+  const nlohmann::json seg{{"image_size", 256}, {"score_threshold", 0.05}, {"detections_per_image", 48}};
+  Result<Detections> wrong = add_box_head(l, seg, levels, rpn);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.error().message.find("fc6"), std::string::npos) << wrong.error().message;
+  Result<Detections> no_max = add_box_head(l, nlohmann::json{{"image_size", 256}, {"score_threshold", 0.05}}, levels, rpn);
+  ASSERT_FALSE(no_max.ok());
+  EXPECT_NE(no_max.error().message.find("detections_per_image"), std::string::npos) << no_max.error().message;
+  Detections det{b.input("boxes", Shape{48, 4}), b.input("det scores", Shape{48}), b.input("labels", Shape{48}),
+                 b.input("det count", Shape{1})};
+  PartMaskOptions none;
+  none.max_parts = 0;
+  Result<PartMasks> parts = add_part_masks(l, 256, det, b.input("probs", Shape{48, 28, 28}), none);
+  ASSERT_FALSE(parts.ok());
+  EXPECT_NE(parts.error().message.find("max_parts"), std::string::npos) << parts.error().message;
 }
 
 }  // namespace

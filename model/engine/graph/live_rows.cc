@@ -5,6 +5,7 @@
 
 #include "model/engine/ops/linear.h"
 #include "model/engine/ops/xnnpack/conv2d.h"
+#include "model/engine/ops/xnnpack/linear.h"
 
 namespace dfgap::engine::graph {
 namespace {
@@ -37,11 +38,18 @@ Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const Tens
   if (!(bias.shape == Shape{weight.shape[0]}))
     return Error{name + ".bias: expected " + std::to_string(weight.shape[0]) + " values"};
   const TensorId y = l.graph.tensor(name, Shape{in[0], weight.shape[0]});
+  const ops::xnn::ThreadPool* pool = l.xnnpack;
   l.graph.step_at_build(name, {x, count}, {y}, [=](std::span<const Tensor> v) -> Result<Step> {
     const Tensor &yv = v[static_cast<size_t>(y)], &cv = v[static_cast<size_t>(count)];
     Tensor xv = v[static_cast<size_t>(x)];
     xv.shape = Shape{yv.shape[0], per_row};  // each row flattened, as torch.flatten(start_dim=1)
     if (Status s = check_count(cv, name); !s) return s.error();
+    if (pool != nullptr) {
+      Result<ops::xnn::Operator> op = ops::xnn::linear_f32(*pool, xv, weight, &bias, yv, relu);
+      if (!op) return with_context(name, op.error());
+      auto shared = std::make_shared<ops::xnn::Operator>(std::move(*op));
+      return Step([shared](std::span<const Tensor>) { return shared->run(); });
+    }
     if (Status s = ops::check_linear(xv, weight, &bias, yv, DType::kF32, DType::kF32, DType::kF32); !s)
       return with_context(name, s.error());
     return Step([=](std::span<const Tensor>) {

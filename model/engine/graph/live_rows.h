@@ -2,7 +2,9 @@
 // Dense layers over the live rows of a batch the arena holds for the worst case: the RoI heads'
 // batches are sized by configuration (post-NMS proposals, detections per image) while the rows
 // that hold a box this frame are counted by an int32 [1] tensor (the RPN's or the detections'
-// count). Shapes are checked once at build; the step then cannot fail.
+// count). Shapes are checked once at build; the step then cannot fail. The RoI heads' linears
+// follow Layers::xnnpack like the convolutions: fc6 (3136 inputs per RoI) is the box head's
+// largest layer.
 #include <string>
 
 #include "common/result.h"
@@ -11,7 +13,8 @@
 namespace dfgap::engine::graph {
 
 // nn.Linear (weight [out, in], bias [out]) over x [rows, ...], each row flattened to its `in`
-// values -> [rows, out], on the reference kernel over the first count rows only.
+// values -> [rows, out]: on the reference kernel over the first count rows only, or with
+// l.xnnpack on XNNPACK over the whole batch, as live_rows_conv.
 Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const Tensor& weight, const Tensor& bias,
                                   TensorId x, TensorId count, bool relu);
 
