@@ -14,6 +14,12 @@ dfgap_test(engine_detect_test
   keypoint_encoding_test.cc gram_schmidt_test.cc mask_head_test.cc)
 target_link_libraries(engine_detect_test PRIVATE dfgap_detect dfgap_dataset)
 
+# The XNNPACK variants, each tested against the reference kernel above.
+add_library(dfgap_detect_xnnpack xnnpack/mask_head.cc)
+target_link_libraries(dfgap_detect_xnnpack PUBLIC dfgap_detect dfgap_engine_xnnpack)
+dfgap_test(engine_detect_xnnpack_test xnnpack/mask_head_test.cc ${CMAKE_SOURCE_DIR}/model/engine/ops/xnnpack/test_pools.cc)
+target_link_libraries(engine_detect_xnnpack_test PRIVATE dfgap_detect_xnnpack)
+
 # The committed fixtures are what make_fixtures.py writes with the installed torch/torchvision.
 add_test(NAME python_detect_fixtures
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_fixtures.py --check)

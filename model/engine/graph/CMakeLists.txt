@@ -2,7 +2,8 @@
 # folded at setup, one planned arena, the reference kernels per step.
 add_library(dfgap_engine_graph graph.cc layers.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc
             live_rows.cc roi_pool.cc box_head.cc mask_head.cc part_masks.cc)
-target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_engine_xnnpack dfgap_detect)
+target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_engine_xnnpack dfgap_detect
+                      dfgap_detect_xnnpack)
 
 # The golden tensors (4.6 MB for one view, too large to commit) are written at test time by the
 # real PyTorch model from the shipped weights, about 10 s on 2 cores.

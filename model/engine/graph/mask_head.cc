@@ -1,8 +1,10 @@
 #include "model/engine/graph/mask_head.h"
 
 #include <algorithm>
+#include <memory>
 
 #include "model/engine/detect/mask_head.h"
+#include "model/engine/detect/xnnpack/mask_head.h"
 #include "model/engine/graph/live_rows.h"
 #include "model/engine/graph/roi_pool.h"
 
@@ -62,10 +64,19 @@ Result<TensorId> add_mask_head(Layers& l, const nlohmann::json& seg, std::span<c
   const TensorId in = *x, count = det.count;
   const TensorId upsampled = l.graph.tensor("seg.det.conv5_mask", Shape{rows, 2 * side, 2 * side, cup});
   const float* bias_up = bup->as<const float>();
+  const Tensor wup_t{DType::kF32, Shape{cup, 2, 2, cin}, wup, {}};
+  const Tensor bup_t = *bup;
+  const ops::xnn::ThreadPool* pool = l.xnnpack;
   l.graph.step_at_build("seg.det.conv5_mask", {in, count}, {upsampled}, [=](std::span<const Tensor> v) -> Result<Step> {
     const Tensor &xv = v[static_cast<size_t>(in)], &yv = v[static_cast<size_t>(upsampled)];
     const Tensor& cv = v[static_cast<size_t>(count)];
     if (cv.dtype != DType::kI32 || !(cv.shape == Shape{1})) return Error{"seg.det.conv5_mask: bad detection count"};
+    if (pool != nullptr) {  // the whole batch, as live_rows_conv on XNNPACK
+      Result<ops::xnn::Operator> op = detect::xnn::deconv2x2_relu(*pool, xv, wup_t, bup_t, yv);
+      if (!op) return with_context("seg.det.conv5_mask", op.error());
+      auto shared = std::make_shared<ops::xnn::Operator>(std::move(*op));
+      return Step([shared](std::span<const Tensor>) { return shared->run(); });
+    }
     const float* src = xv.as<const float>();
     float* dst = yv.as<float>();
     const auto in_row = static_cast<size_t>(side * side * cin), out_row = 4 * static_cast<size_t>(side * side * cup);
