@@ -12,8 +12,8 @@ Status Graph::run() const {
   return Status::Ok();
 }
 
-TensorId GraphBuilder::input(std::string name, const Shape& shape) {
-  const TensorId id = tensor(std::move(name), shape);
+TensorId GraphBuilder::input(std::string name, const Shape& shape, DType dtype) {
+  const TensorId id = tensor(std::move(name), shape, dtype);
   tensors_.back().request.first_op = 0;
   return id;
 }

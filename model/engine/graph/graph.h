@@ -48,8 +48,8 @@ class Graph {
 
 class GraphBuilder {
  public:
-  // A float tensor the graph writes before any step runs (the frame's input).
-  TensorId input(std::string name, const Shape& shape);
+  // A tensor the caller writes before any step runs (the frame's input; float unless said otherwise).
+  TensorId input(std::string name, const Shape& shape, DType dtype = DType::kF32);
   // A tensor written by the next step added (float unless said otherwise).
   TensorId tensor(std::string name, const Shape& shape, DType dtype = DType::kF32);
   // Appends a step reading `reads` and writing `writes` (each written tensor must have been made

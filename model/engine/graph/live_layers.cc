@@ -1,0 +1,142 @@
+#include "model/engine/graph/live_layers.h"
+
+#include <cstring>
+#include <memory>
+
+#include "model/engine/graph/live_parts.h"
+#include "model/engine/ops/activation.h"
+#include "model/engine/ops/check.h"
+#include "model/engine/ops/elementwise.h"
+#include "model/engine/ops/linear.h"
+#include "model/engine/ops/normalization.h"
+
+namespace dfgap::engine::graph {
+
+static const Tensor& at(std::span<const Tensor> v, TensorId id) { return v[static_cast<size_t>(id)]; }
+
+void LiveLayers::step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Run check,
+                      Run run) {
+  reads.push_back(count);
+  const TensorId n = count;
+  const int max = max_parts;
+  graph().step_at_build(std::move(name), std::move(reads), std::move(writes),
+                        [=](std::span<const Tensor> views) -> Result<Step> {
+                          if (check)
+                            if (Status s = check(views, max); !s) return s.error();
+                          return Step([=](std::span<const Tensor> v) {
+                            const int parts = live_parts(at(v, n), max);
+                            return parts > 0 ? run(v, parts) : Status::Ok();
+                          });
+                        });
+}
+
+LiveLayers::Run LiveLayers::check_f32(std::vector<TensorId> ids) const {
+  std::vector<Shape> shapes;
+  for (TensorId id : ids) shapes.push_back(graph().shape(id));
+  return [=](std::span<const Tensor> v, int) -> Status {
+    for (size_t i = 0; i < ids.size(); ++i) {
+      const Tensor& t = at(v, ids[i]);
+      if (Status s = ops::check_tensor(t, DType::kF32, shapes[i].rank, "live step view"); !s) return s;
+      if (Status s = ops::check_shape(t, shapes[i], "live step view"); !s) return s;
+    }
+    return Status::Ok();
+  };
+}
+
+Result<TensorId> LiveLayers::linear(const std::string& fc, TensorId x, const Tensor* row_scale) {
+  Result<Tensor> w = weight(fc + ".weight");
+  if (!w) return w.error();
+  Tensor bias{DType::kF32, Shape{w->shape[0]}, nullptr, {}};
+  if (layers.weights.file().find(fc + ".bias") != nullptr) {
+    Result<Tensor> b = weight(fc + ".bias");
+    if (!b) return b.error();
+    bias = *b;
+  }
+  Shape out = graph().shape(x);
+  if (w->shape.rank != 2 || out[0] != max_parts || out[out.rank - 1] != w->shape[1])
+    return Error{fc + ".weight: does not take the " + std::to_string(out[out.rank - 1]) + " features of " +
+                 graph().name(x)};
+  const int64_t rows = w->shape[0], cols = w->shape[1];
+  Tensor wt = *w;
+  if (row_scale != nullptr) {
+    if (!(row_scale->shape == Shape{rows})) return Error{fc + ": the LayerScale does not have " + std::to_string(rows) + " channels"};
+    float* wf = graph().weights(static_cast<size_t>(rows * cols));
+    float* bf = graph().weights(static_cast<size_t>(rows));
+    const float *w0 = w->as<const float>(), *g = row_scale->as<const float>();
+    for (int64_t o = 0; o < rows; ++o) {
+      for (int64_t i = 0; i < cols; ++i) wf[o * cols + i] = w0[o * cols + i] * g[o];
+      bf[o] = bias.data ? bias.as<const float>()[o] * g[o] : 0.0f;
+    }
+    wt.data = wf;
+    bias.data = bf;
+  }
+  out[out.rank - 1] = rows;
+  const TensorId y = graph().tensor(fc, out);
+  const bool biased = bias.data != nullptr;
+  if (const ops::xnn::ThreadPool* pool = layers.xnnpack) {
+    graph().step_at_build(fc, {x, count}, {y}, [=, n = count, max = max_parts](std::span<const Tensor> v) -> Result<Step> {
+      Result<LiveOperator> op = live_linear_f32(*pool, at(v, x), wt, biased ? &bias : nullptr, at(v, y));
+      if (!op) return op.error();
+      auto shared = std::make_shared<LiveOperator>(std::move(*op));  // a Step is copyable, the operator not
+      return Step([=](std::span<const Tensor> views) { return shared->run(live_parts(at(views, n), max)); });
+    });
+    return y;
+  }
+  auto run = [=](std::span<const Tensor> v, int parts) {
+    return ops::linear_ref(leading(at(v, x), parts), wt, biased ? &bias : nullptr, leading(at(v, y), parts));
+  };
+  step(fc, {x}, {y}, [=](std::span<const Tensor> v, int) {
+    return ops::check_linear(at(v, x), wt, biased ? &bias : nullptr, at(v, y), DType::kF32, DType::kF32, DType::kF32);
+  }, run);
+  return y;
+}
+
+Result<TensorId> LiveLayers::layernorm(const std::string& norm, float eps, TensorId x) {
+  Result<Tensor> g = weight(norm + ".weight");
+  if (!g) return g.error();
+  Result<Tensor> b = weight(norm + ".bias");
+  if (!b) return b.error();
+  const TensorId y = graph().tensor(norm, graph().shape(x));
+  const Tensor gt = *g, bt = *b;
+  auto run = [=](std::span<const Tensor> v, int parts) {
+    return ops::layernorm_ref(leading(at(v, x), parts), gt, bt, eps, leading(at(v, y), parts));
+  };
+  step(norm, {x}, {y}, check_f32({x, y}), run);
+  return y;
+}
+
+void LiveLayers::gelu(const std::string& name, TensorId a) {
+  auto run = [=](std::span<const Tensor> v, int parts) {
+    const Tensor t = leading(at(v, a), parts);
+    return ops::gelu_ref(t, t);
+  };
+  step(name, {a}, {a}, check_f32({a}), run);
+}
+
+void LiveLayers::add_into(const std::string& name, TensorId a, TensorId b) {
+  auto run = [=](std::span<const Tensor> v, int parts) {
+    const Tensor t = leading(at(v, a), parts);
+    return ops::add_ref(t, leading(at(v, b), parts), t);
+  };
+  if (!(graph().shape(a) == graph().shape(b))) {  // a wiring error: the build refuses it
+    step(name, {a, b}, {a}, [=](std::span<const Tensor>, int) -> Status { return Error{name + ": shapes differ"}; }, run);
+    return;
+  }
+  step(name, {a, b}, {a}, check_f32({a, b}), run);
+}
+
+Result<TensorId> LiveLayers::concat(const std::string& name, TensorId a, TensorId b) {
+  Shape s = graph().shape(a);
+  const Shape& sb = graph().shape(b);
+  if (s.rank != sb.rank || s[0] != sb[0]) return Error{name + ": " + graph().name(a) + " and " + graph().name(b) + " do not concatenate"};
+  s[s.rank - 1] += sb[sb.rank - 1];
+  const TensorId y = graph().tensor(name, s);
+  auto run = [=](std::span<const Tensor> v, int parts) {
+    return ops::concat_channels_ref(leading(at(v, a), parts), leading(at(v, b), parts), leading(at(v, y), parts));
+  };
+  step(name, {a, b}, {y}, [=](std::span<const Tensor> v, int) { return ops::check_concat(at(v, a), at(v, b), at(v, y)); },
+       run);
+  return y;
+}
+
+}  // namespace dfgap::engine::graph
