@@ -1,12 +1,16 @@
 // After setup, running the pose stage allocates nothing, also when the live part count changes
 // between frames (the XNNPACK operators are set up again then): every malloc-family call on any
 // thread during repeated runs is counted (common/malloc_counter.h, which replaces malloc in this
-// binary). The crop step (OpenCV's warpAffine on caller memory) is counted the same way.
+// binary). The crop step is counted the same way: OpenCV 4.6's cv::warpAffine, which it calls
+// twice per part on headers over caller memory, allocates inside itself (measured: 36 calls per
+// call, with 1 or 2 OpenCV threads); the test requires the step to add none of its own.
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "common/malloc_counter.h"
 #include "model/engine/graph/golden.h"
@@ -41,12 +45,21 @@ void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
   Result<int> parts = testing::load_pose_inputs(*golden, *net);
   ASSERT_TRUE(parts.ok()) << parts.error().message;
   int32_t& count = *net->graph.tensor(net->inputs.count).as<int32_t>();
+  // The inputs are written before every run, as a frame loop does (the arena reuses their memory).
+  const Tensor inputs[] = {net->graph.tensor(net->inputs.crops), net->graph.tensor(net->inputs.geometry),
+                           net->graph.tensor(net->inputs.classes)};
+  std::vector<std::vector<uint8_t>> frame;
+  for (const Tensor& t : inputs) frame.emplace_back(t.as<uint8_t>(), t.as<uint8_t>() + t.bytes());
+  auto write_inputs = [&] {
+    for (size_t i = 0; i < frame.size(); ++i) std::memcpy(inputs[i].data, frame[i].data(), frame[i].size());
+  };
   ASSERT_TRUE(net->graph.run().ok());  // warm-up
   const int counts[] = {*parts, 1, *parts, 0, *parts};
   bool ok = true;
   const auto start = std::chrono::steady_clock::now();
   const long calls = allocations_in([&] {
     for (int n : counts) {
+      write_inputs();
       count = n;
       ok = net->graph.run().ok() && ok;
     }
@@ -68,7 +81,21 @@ TEST_F(GraphPoseNoAllocation, RepeatedRunsWithXnnpackAllocateNothing) {
   }
 }
 
-TEST_F(GraphPoseNoAllocation, CropStepAllocatesNothing) {
+// What one warm cv::warpAffine call of the crop step's kind (a 112 x 112 bilinear crop, inverse
+// map, constant border) allocates on its own.
+long warp_affine_allocations(const uint8_t* rgb, int h, int w, int channels) {
+  std::vector<uint8_t> out(112 * 112 * size_t(channels));
+  const cv::Mat src(h, w, CV_8UC(channels), const_cast<uint8_t*>(rgb));
+  cv::Mat dst(112, 112, CV_8UC(channels), out.data());
+  const cv::Matx23d m(0.5, 0.0, 10.25, 0.0, 0.5, 20.75);
+  auto warp = [&] {
+    cv::warpAffine(src, dst, m, dst.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar());
+  };
+  warp();
+  return allocations_in(warp);
+}
+
+TEST_F(GraphPoseNoAllocation, CropStepAddsNoAllocationToOpenCvs) {
   const int h = 240, w = 320;
   GraphBuilder b;
   const PartCropInputs in{b.input("image", Shape{h, w, 3}, DType::kU8), b.input("masks", Shape{kMaxParts, h, w}, DType::kU8),
@@ -90,12 +117,16 @@ TEST_F(GraphPoseNoAllocation, CropStepAllocatesNothing) {
   *g->tensor(in.count).as<int32_t>() = 3;
   ASSERT_TRUE(g->run().ok());  // warm-up
   bool ok = true;
+  constexpr int kRuns = 3, kParts = 3;
   const long calls = allocations_in([&] {
-    for (int i = 0; i < 3; ++i) ok = g->run().ok() && ok;
+    for (int i = 0; i < kRuns; ++i) ok = g->run().ok() && ok;
   });
   EXPECT_TRUE(ok);
-  EXPECT_EQ(*g->tensor(crops->count).as<const int32_t>(), 3);
-  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(*g->tensor(crops->count).as<const int32_t>(), kParts);
+  const long rgb_warp = warp_affine_allocations(rgb, h, w, 3), mask_warp = warp_affine_allocations(masks, h, w, 1);
+  std::printf("crop step: %ld heap calls in %d runs of %d parts; cv::warpAffine alone: %ld (RGB), %ld (mask) per call\n",
+              calls, kRuns, kParts, rgb_warp, mask_warp);
+  EXPECT_EQ(calls, kRuns * kParts * (rgb_warp + mask_warp));
 }
 
 }  // namespace
