@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstddef>
 
-#include <opencv2/imgproc.hpp>
+#include "model/engine/detect/affine_crop.h"
 
 namespace dfgap::engine::detect {
 
@@ -30,28 +30,22 @@ bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* b
   return true;
 }
 
-// warp_matrix and _warp: crop pixel (a, b) samples the image at (s a + ou, s b + ov) through
-// cv::warpAffine with WARP_INVERSE_MAP, bilinear, constant 0 border; the cv::Mat headers wrap
-// the caller's memory, so OpenCV writes into it rather than allocating.
+// warp_matrix and _warp: crop pixel (a, b) samples the image at (s a + ou, s b + ov), crop.py's
+// cv::warpAffine call (WARP_INVERSE_MAP, bilinear, constant 0 border) as affine_crop computes it
+// bit for bit without allocating (OpenCV's own call allocates inside itself on every call).
 void crop_part(const uint8_t* rgb, const uint8_t* mask, int h, int w, const CropBox& box, int size,
                double outside_gain, uint8_t* scratch, float* out) {
   const double s = box.side / size;
   const double ou = box.u - box.side / 2.0 + s / 2.0;
   const double ov = box.v - box.side / 2.0 + s / 2.0;
-  const cv::Matx23d m(s, 0.0, ou, 0.0, s, ov);
-  const cv::Mat src_rgb(h, w, CV_8UC3, const_cast<uint8_t*>(rgb));
-  const cv::Mat src_mask(h, w, CV_8UC1, const_cast<uint8_t*>(mask));
-  cv::Mat dst_rgb(size, size, CV_8UC3, scratch);
-  cv::Mat dst_mask(size, size, CV_8UC1, scratch + 3 * static_cast<size_t>(size) * static_cast<size_t>(size));
-  const int flags = cv::INTER_LINEAR | cv::WARP_INVERSE_MAP;
-  cv::warpAffine(src_rgb, dst_rgb, m, dst_rgb.size(), flags, cv::BORDER_CONSTANT, cv::Scalar());
-  cv::warpAffine(src_mask, dst_mask, m, dst_mask.size(), flags, cv::BORDER_CONSTANT, cv::Scalar());
+  uint8_t* warped = scratch;
+  uint8_t* soft = scratch + 3 * static_cast<size_t>(size) * static_cast<size_t>(size);
+  affine_crop(rgb, h, w, 3, s, ou, ov, size, warped);
+  affine_crop(mask, h, w, 1, s, ou, ov, size, soft);
   // value = rgb / 255 * (g + (1 - g) m / 255) in float32, then (value - mean) / std
   const auto base = static_cast<float>(outside_gain);
   const auto keep = static_cast<float>(1.0 - outside_gain);
   const size_t n = static_cast<size_t>(size) * static_cast<size_t>(size);
-  const uint8_t* warped = dst_rgb.data;
-  const uint8_t* soft = dst_mask.data;
   for (size_t i = 0; i < n; ++i) {
     const float gain = base + keep * (static_cast<float>(soft[i]) / 255.0f);
     for (size_t ch = 0; ch < 3; ++ch) {

@@ -1,7 +1,8 @@
 #pragma once
 // The part crop I_k the pose network sees, crop.py's specification (mask_box, crop_part): the
-// same OpenCV warp on the same inputs, so the crops agree with the reference exactly up to
-// float32 rounding of the normalisation.
+// same OpenCV warp on the same inputs (computed bit for bit by affine_crop.h, which allocates
+// nothing), so the crops agree with the reference exactly up to float32 rounding of the
+// normalisation.
 #include <cstdint>
 
 #include "model/engine/detect/crop_geometry.h"

@@ -1,16 +1,14 @@
 // After setup, running the pose stage allocates nothing, also when the live part count changes
 // between frames (the XNNPACK operators are set up again then): every malloc-family call on any
 // thread during repeated runs is counted (common/malloc_counter.h, which replaces malloc in this
-// binary). The crop step is counted the same way: OpenCV 4.6's cv::warpAffine, which it calls
-// twice per part on headers over caller memory, allocates inside itself (measured: 36 calls per
-// call, with 1 or 2 OpenCV threads); the test requires the step to add none of its own.
+// binary). The crop step is counted the same way (its warp is detect/affine_crop, not
+// cv::warpAffine, which makes 36 heap calls inside itself per call).
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
 #include "common/malloc_counter.h"
 #include "model/engine/graph/golden.h"
@@ -81,21 +79,7 @@ TEST_F(GraphPoseNoAllocation, RepeatedRunsWithXnnpackAllocateNothing) {
   }
 }
 
-// What one warm cv::warpAffine call of the crop step's kind (a 112 x 112 bilinear crop, inverse
-// map, constant border) allocates on its own.
-long warp_affine_allocations(const uint8_t* rgb, int h, int w, int channels) {
-  std::vector<uint8_t> out(112 * 112 * size_t(channels));
-  const cv::Mat src(h, w, CV_8UC(channels), const_cast<uint8_t*>(rgb));
-  cv::Mat dst(112, 112, CV_8UC(channels), out.data());
-  const cv::Matx23d m(0.5, 0.0, 10.25, 0.0, 0.5, 20.75);
-  auto warp = [&] {
-    cv::warpAffine(src, dst, m, dst.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar());
-  };
-  warp();
-  return allocations_in(warp);
-}
-
-TEST_F(GraphPoseNoAllocation, CropStepAddsNoAllocationToOpenCvs) {
+TEST_F(GraphPoseNoAllocation, CropStepAllocatesNothing) {
   const int h = 240, w = 320;
   GraphBuilder b;
   const PartCropInputs in{b.input("image", Shape{h, w, 3}, DType::kU8), b.input("masks", Shape{kMaxParts, h, w}, DType::kU8),
@@ -123,10 +107,7 @@ TEST_F(GraphPoseNoAllocation, CropStepAddsNoAllocationToOpenCvs) {
   });
   EXPECT_TRUE(ok);
   EXPECT_EQ(*g->tensor(crops->count).as<const int32_t>(), kParts);
-  const long rgb_warp = warp_affine_allocations(rgb, h, w, 3), mask_warp = warp_affine_allocations(masks, h, w, 1);
-  std::printf("crop step: %ld heap calls in %d runs of %d parts; cv::warpAffine alone: %ld (RGB), %ld (mask) per call\n",
-              calls, kRuns, kParts, rgb_warp, mask_warp);
-  EXPECT_EQ(calls, kRuns * kParts * (rgb_warp + mask_warp));
+  EXPECT_EQ(calls, 0) << "in " << kRuns << " runs of " << kParts << " parts";
 }
 
 }  // namespace
