@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -168,6 +169,32 @@ void PlcHandshake::set_online(bool online) {
   refresh_status_locked();
 }
 
+void PlcHandshake::set_diagnostics(const LoopDiagnostics& d) {
+  const auto unit = [](double us) {
+    return static_cast<uint16_t>(std::clamp(std::lround(us / kStageTimeUnitUs), 0l, 65535l));
+  };
+  std::lock_guard lock(mu_);
+  map_.put_u32(image_, reg::kFramesProcessed, d.frames);
+  map_.put_u32(image_, reg::kFramesDropped, d.dropped);
+  image_[reg::kCaptureTime] = unit(d.capture_us);
+  image_[reg::kPreprocessTime] = unit(d.preprocess_us);
+  image_[reg::kSegmentationTime] = unit(d.segmentation_us);
+  image_[reg::kPoseTime] = unit(d.pose_us);
+  image_[reg::kPublishTime] = unit(d.publish_us);
+}
+
+void PlcHandshake::go_safe() {
+  std::lock_guard lock(mu_);
+  safe_ = true;
+  online_ = false;
+  busy_ = false;
+  trigger_ack_ = false;
+  trigger_pending_ = false;
+  result_valid_ = false;
+  refresh_status_locked();
+  changed_.notify_all();
+}
+
 void PlcHandshake::set_error(ErrorCode code) {
   std::lock_guard lock(mu_);
   error_ = static_cast<uint16_t>(code);
@@ -214,7 +241,7 @@ void PlcHandshake::publisher_loop() {
         ++image_[reg::kHeartbeat];
         next_beat = (now - next_beat > period) ? now + period : next_beat + period;
       }
-      may_take = !(config_.latch_results && result_valid_);
+      may_take = !safe_ && !(config_.latch_results && result_valid_);
       filter = image_[reg::kClassFilter];
       next_id = result_id_ + 1;
     }
@@ -224,6 +251,7 @@ void PlcHandshake::publisher_loop() {
     // Encode outside the lock; servers only wait for the copy below.
     map_.encode_result(*s, next_id, filter, scratch_);
     std::lock_guard lock(mu_);
+    if (safe_) continue;  // go_safe() came while encoding
     std::copy(scratch_.begin() + RegisterMap::result_begin(), scratch_.end(),
               image_.begin() + RegisterMap::result_begin());
     result_id_ = next_id;

@@ -68,6 +68,11 @@ class PlcHandshake {
   void abort_trigger(ErrorCode why);  // the accepted trigger will get no result
   void set_online(bool online);
   void set_error(ErrorCode code);
+  // The diagnostics block (reg::kFramesProcessed ..). Never waits for the publisher.
+  void set_diagnostics(const LoopDiagnostics& d);
+  // The service is stopping: not online (READY low), not busy, no valid result (RESULT_VALID low),
+  // and no later publish() reaches the image. GPIO outputs follow; final.
+  void go_safe();
 
   // A trigger from outside Modbus (GPIO input, software); same rules as the control bit.
   TriggerOutcome request_trigger(TriggerSource source);
@@ -112,6 +117,7 @@ class PlcHandshake {
   uint32_t result_id_ = 0;
   uint64_t seq_ = 0;
   bool stop_ = false;
+  bool safe_ = false;  // go_safe() was called
 
   std::thread publisher_;
 };

@@ -210,6 +210,37 @@ TEST(PlcHandshake, HeartbeatTicks) {
   EXPECT_GE(std::chrono::steady_clock::now() - start, milliseconds(40));  // not faster than the period
 }
 
+TEST(PlcHandshake, DiagnosticsAreWordsInTheStatusBlock) {
+  auto p = make();
+  p->set_diagnostics({70000, 12, 1234.0, 49.0, 361234.0, 7e9, 51.0});
+  EXPECT_EQ(u32(*p, reg::kFramesProcessed), 70000u);
+  EXPECT_EQ(u32(*p, reg::kFramesDropped), 12u);
+  EXPECT_EQ(word(*p, reg::kCaptureTime), 12);        // 1.234 ms in 0.1 ms
+  EXPECT_EQ(word(*p, reg::kPreprocessTime), 0);      // 0.049 ms rounds to 0
+  EXPECT_EQ(word(*p, reg::kSegmentationTime), 3612);
+  EXPECT_EQ(word(*p, reg::kPoseTime), 65535);        // saturated
+  EXPECT_EQ(word(*p, reg::kPublishTime), 1);
+}
+
+// What the application does on SIGTERM: READY and RESULT_VALID low, and a result published
+// afterwards (the loop's last frame) never shows.
+TEST(PlcHandshake, SafeStateDropsReadyAndResultAndStaysSo) {
+  auto p = make();
+  p->set_online(true);
+  control(*p, kCtlTriggerEnable);
+  p->publish(result(0, 1));
+  await(*p, kStResultValid);
+  p->go_safe();
+  const uint16_t st = word(*p, reg::kStatus);
+  EXPECT_EQ(st & (kStReady | kStResultValid | kStBusy | kStOnline), 0);
+  control(*p, kCtlTriggerEnable | kCtlResultAck);
+  control(*p, kCtlTriggerEnable);
+  p->publish(result(0, 2));
+  std::this_thread::sleep_for(milliseconds(100));
+  EXPECT_EQ(word(*p, reg::kStatus) & (kStReady | kStResultValid), 0);
+  EXPECT_EQ(u32(*p, reg::kResultId), 1u);
+}
+
 TEST(PlcHandshake, ConfigIsValidated) {
   EXPECT_FALSE(PlcHandshake::create({0, WordOrder::kABCD}, {}).ok());
   EXPECT_FALSE(PlcHandshake::create({4, WordOrder::kABCD}, {true, false, 1}).ok());

@@ -48,6 +48,15 @@ inline constexpr uint16_t kWordOrderReg = 15;     // WordOrder of every 32-bit v
 inline constexpr uint16_t kTriggerId = 16;        // u32: triggers accepted since start
 inline constexpr uint16_t kMissedTriggers = 18;   // u32: triggers refused because not ready
 inline constexpr uint16_t kResultsReplaced = 20;  // u32: results replaced by a newer one while latched
+// Diagnostics of the application's frame loop (the latest frame it processed, not necessarily the
+// latched result): counters and per-stage times, in units of kStageTimeUnitUs, saturating.
+inline constexpr uint16_t kFramesProcessed = 22;  // u32: frames through the model since start
+inline constexpr uint16_t kFramesDropped = 24;    // u32: frames passed over (latest-frame policy, driver gaps)
+inline constexpr uint16_t kCaptureTime = 26;      // u16: the source's frame to its RGB copy
+inline constexpr uint16_t kPreprocessTime = 27;   // u16: resize and scale to the network's input
+inline constexpr uint16_t kSegmentationTime = 28;  // u16: the segmentation network
+inline constexpr uint16_t kPoseTime = 29;         // u16: crops and the pose network
+inline constexpr uint16_t kPublishTime = 30;      // u16: grasp targets and the snapshot hand-over
 // Result header (part of the snapshot: changes only together with the part records).
 inline constexpr uint16_t kResultId = 32;          // u32: +1 per published result; 0 = none yet
 inline constexpr uint16_t kResultTriggerId = 34;   // u32: the trigger it answers; 0 = free-running
@@ -117,6 +126,15 @@ enum class ErrorCode : uint16_t {
   kModelFailed = 3,      // the network could not run
   kTriggerTimeout = 4,   // a trigger got no result within its deadline
   kConfig = 5,           // the configuration was refused (the service does not report ready)
+};
+
+inline constexpr double kStageTimeUnitUs = 100;  // the diagnostics' stage times: 0.1 ms
+
+// The loop's diagnostics as it reports them (reg::kFramesProcessed ..).
+struct LoopDiagnostics {
+  uint32_t frames = 0;
+  uint32_t dropped = 0;
+  double capture_us = 0, preprocess_us = 0, segmentation_us = 0, pose_us = 0, publish_us = 0;
 };
 
 // Scales of the int32 array (value in the unit below = round(physical / unit)).
