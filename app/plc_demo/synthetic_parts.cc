@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "app/grasp/part_record.h"
+
 namespace dfgap::demo {
 namespace {
 
@@ -28,23 +30,7 @@ Eigen::Matrix3d facing_rotation(PartClass c) {
   }
 }
 
-std::array<double, 3> arr(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-std::array<double, 4> arr(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
-
 }  // namespace
-
-plc::FrameValues frame_values(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& position,
-                              const GraspTarget& g) {
-  plc::FrameValues f;
-  f.position = arr(position);
-  f.rotation = arr(canonical(Eigen::Quaterniond(rotation)));
-  f.pre_grasp = arr(g.pre_grasp);
-  f.grasp = arr(g.grasp);
-  f.gripper = arr(g.gripper);
-  f.motion_axis = arr(g.motion_axis);
-  f.motion_pivot = arr(g.motion_pivot);
-  return f;
-}
 
 void fill_synthetic_parts(int n, const GraspConfig& grasp, const std::optional<Eigen::Isometry3d>& base_from_camera,
                           plc::ResultSnapshot& snapshot) {
@@ -52,22 +38,7 @@ void fill_synthetic_parts(int n, const GraspConfig& grasp, const std::optional<E
   for (int i = 0; i < n; ++i) {
     const auto cls = static_cast<PartClass>(i % kNumPartClasses);
     const PartPose pose{cls, facing_rotation(cls), {-0.2 + 0.1 * (i % 5), -0.1 + 0.1 * (i / 5), 0.8}, std::nullopt};
-    const GraspTarget g = grasp_target(pose, grasp);
-    plc::PartRecord& p = snapshot.parts[size_t(i)];
-    p = plc::PartRecord{};
-    p.part_class = static_cast<uint16_t>(cls);
-    p.score = 0.95 - 0.01 * i;
-    p.uncertainty = 0.02 + 0.001 * i;
-    p.motion = static_cast<uint16_t>(g.motion);
-    p.has_grasp = true;
-    p.motion_amount = g.motion_amount;
-    p.motion_is_rotation = g.is_rotation();
-    p.camera = frame_values(pose.rotation, pose.position, g);
-    if (base_from_camera) {
-      const Eigen::Isometry3d& T = *base_from_camera;
-      p.has_base = true;
-      p.base = frame_values(T.rotation() * pose.rotation, T * pose.position, transform(g, T));
-    }
+    snapshot.parts[size_t(i)] = part_record(pose, 0.95 - 0.01 * i, 0.02 + 0.001 * i, grasp, base_from_camera);
   }
   snapshot.count = static_cast<uint16_t>(n);
   snapshot.parts_detected = static_cast<uint16_t>(n);

@@ -17,8 +17,4 @@ namespace dfgap::demo {
 void fill_synthetic_parts(int n, const GraspConfig& grasp, const std::optional<Eigen::Isometry3d>& base_from_camera,
                           plc::ResultSnapshot& snapshot);
 
-// One part's pose and grasp target as the register map's numbers (what app/ will do per part).
-plc::FrameValues frame_values(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& position,
-                              const GraspTarget& target);
-
 }  // namespace dfgap::demo

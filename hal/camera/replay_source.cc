@@ -52,6 +52,11 @@ std::string ReplaySource::description() const {
   return (images_ ? "images " : "recording ") + config_.path.string();
 }
 
+std::string ReplaySource::image_name(uint64_t sequence) const {
+  if (!images_ || sequence >= paths_.size()) return "";
+  return paths_[size_t(sequence)].stem().string();
+}
+
 Result<std::unique_ptr<ReplaySource>> ReplaySource::open(const ReplayConfig& config) {
   std::unique_ptr<ReplaySource> src(new ReplaySource(config));
   std::error_code ec;

@@ -35,6 +35,9 @@ class ReplaySource : public FrameSource {
   SourceStats stats() const override { return stats_; }
   std::string description() const override;
   size_t frame_count() const { return entries_.size(); }  // indexed, before payload checks
+  // An image replay's file stem of the frame with this sequence (images are numbered from 0 in
+  // file-name order); empty for a recording or an unknown sequence.
+  std::string image_name(uint64_t sequence) const;
 
  private:
   struct Entry {

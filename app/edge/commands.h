@@ -1,0 +1,40 @@
+#pragma once
+// dfgap-edge's subcommands (edge_main.cc parses the command line into these). Each returns the
+// process's exit code: 0 done (a stop signal included), 1 failed while running, 2 refused at
+// setup (configuration, model, camera, ports), its message logged.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dfgap::edge {
+
+struct CommonArgs {
+  std::filesystem::path config;  // empty: the defaults
+  std::string log_level;         // empty: the configuration's
+};
+
+int run_command(const CommonArgs& common);
+
+struct ReplayArgs {
+  CommonArgs common;
+  std::vector<std::filesystem::path> inputs;  // split folders, recordings, image folders
+  std::filesystem::path out;                  // predictions.jsonl, overlays/
+  std::vector<std::filesystem::path> gt;      // ground-truth splits to score against (splits given as inputs count)
+  std::filesystem::path names;                // a recording's view names, one a line, in frame order
+  bool overlays = true;
+  bool modbus = true;
+  std::optional<int> modbus_port;             // replaces modbus.port
+};
+int replay_command(const ReplayArgs& args);
+
+struct RecordArgs {
+  CommonArgs common;
+  std::filesystem::path out;
+  long frames = 0;  // 0: until a stop signal
+};
+int record_command(const RecordArgs& args);
+
+int check_config_command(const std::filesystem::path& config);
+
+}  // namespace dfgap::edge

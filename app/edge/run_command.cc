@@ -1,0 +1,114 @@
+// dfgap-edge run: the service. Camera -> model -> Modbus / GPIO until SIGTERM or SIGINT, then
+// the outputs go to their safe state (READY low, no valid result), the recorder closes its
+// segment, and the process exits 0.
+#include <cstdio>
+#include <memory>
+
+#include <opencv2/core.hpp>
+#include <spdlog/spdlog.h>
+
+#include "app/edge/clock.h"
+#include "app/edge/commands.h"
+#include "app/edge/plc_interface.h"
+#include "app/edge/publisher.h"
+#include "app/edge/results_writer.h"
+#include "app/edge/service.h"
+#include "hal/camera/open_source.h"
+#include "hal/camera/rgb_conversion.h"
+
+namespace dfgap::edge {
+
+int run_command(const CommonArgs& common) {
+  Result<EdgeConfig> loaded = common.config.empty() ? Result<EdgeConfig>(default_config()) : load_config(common.config);
+  if (!loaded) {
+    std::fprintf(stderr, "%s\n", loaded.error().message.c_str());
+    return 2;
+  }
+  const EdgeConfig& config = *loaded;
+  if (Status s = setup_logging(common.log_level.empty() ? config.log.level : common.log_level); !s) {
+    std::fprintf(stderr, "%s\n", s.error().message.c_str());
+    return 2;
+  }
+  cv::setNumThreads(0);  // OpenCV's TBB scheduler allocates now and then (hal/camera/rgb_conversion.h)
+  std::atomic<bool> stop{false};
+  install_stop_signals(stop);
+
+  auto plc = start_plc_interface(config);
+  if (!plc) {
+    spdlog::error("{}", plc.error().message);
+    return 2;
+  }
+  plc::PlcHandshake& hs = *(*plc)->handshake;
+  const auto refuse = [&](const std::string& message, plc::ErrorCode code) {
+    spdlog::error("{}", message);
+    hs.set_error(code);
+    hs.go_safe();
+    return 2;
+  };
+  camera::SourceOptions so = config.camera.options;
+  so.log = [](const std::string& line) { spdlog::warn("camera: {}", line); };
+  auto source = camera::open_source(config.camera.source, so);
+  if (!source) return refuse(source.error().message, plc::ErrorCode::kCameraLost);
+  const camera::FrameFormat format = (*source)->format();
+  spdlog::info("camera {}: {}x{} {}", (*source)->description(), format.width, format.height,
+               camera::name_of(format.pixel_format));
+  const auto intrinsics = configured_intrinsics(config);
+  auto perception = Perception::create(perception_options(config, int(format.width), int(format.height), intrinsics));
+  if (!perception) return refuse(perception.error().message, plc::ErrorCode::kModelFailed);
+  spdlog::info("model {}", (*perception)->describe());
+  if (!(*perception)->has_pose()) spdlog::warn("no pose stage (the model has none, or camera.intrinsics is empty)");
+  auto converter = camera::RgbConverter::create();
+  if (!converter) return refuse(converter.error().message, plc::ErrorCode::kConfig);
+  std::unique_ptr<camera::Recorder> recorder;
+  if (config.record.enabled) {
+    auto r = camera::Recorder::create(config.record.recorder);
+    if (!r) return refuse(r.error().message, plc::ErrorCode::kConfig);
+    recorder = std::move(*r);
+    spdlog::info("recording into {}", config.record.recorder.dir.string());
+  }
+  std::unique_ptr<ResultsWriter> writer;
+  if (!config.output.results.empty()) {
+    auto w = ResultsWriter::open(config.output.results);
+    if (!w) return refuse(w.error().message, plc::ErrorCode::kConfig);
+    writer = std::move(*w);
+  }
+  Publisher publisher(hs, config.grasp, base_from_camera(config), monotonic_ns());
+  ResultSink sink;
+  if (writer || !config.output.overlays.empty())
+    sink = [&](const FrameResult& r) {
+      const std::string name = "frame-" + std::to_string(r.sequence);
+      if (writer)
+        if (Status s = writer->write(name, r); !s) spdlog::error("{}", s.error().message);
+      if (!config.output.overlays.empty())
+        if (Status s = write_overlay(config.output.overlays, name, r, intrinsics); !s)
+          spdlog::error("{}", s.error().message);
+    };
+  EdgeLoop loop(loop_options(config), **source, **converter, **perception, publisher, hs, recorder.get(), sink);
+  hs.set_online(true);
+  spdlog::info("online: trigger {}", config.trigger.mode == TriggerMode::kFreeRun ? "free-run"
+                                     : config.trigger.mode == TriggerMode::kGpio  ? "gpio"
+                                                                                   : "modbus");
+  const Status ran = loop.run(stop);
+  hs.go_safe();
+  int code = ran.ok() ? 0 : 1;
+  if (!ran.ok()) spdlog::error("{}", ran.error().message);
+  if (recorder)
+    if (Status s = recorder->close(); !s) {
+      spdlog::error("recorder: {}", s.error().message);
+      code = 1;
+    }
+  if (writer)
+    if (Status s = writer->close(); !s) {
+      spdlog::error("{}", s.error().message);
+      code = 1;
+    }
+  const LoopCounters c = loop.counters();
+  const LatencySummary l = loop.latency();
+  spdlog::info("{}: frames {} (captured {}, dropped {}, failed {}), parts {}, triggers {} (timed out {}), latency "
+               "median {:.1f} ms p99 {:.1f} ms; outputs safe",
+               stop ? "stopped by signal" : "source ended", c.processed, c.captured, c.dropped, c.failed, c.parts,
+               c.triggers, c.trigger_timeouts, l.median_ms, l.p99_ms);
+  return code;
+}
+
+}  // namespace dfgap::edge
