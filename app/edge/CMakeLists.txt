@@ -14,3 +14,10 @@ target_link_libraries(dfgap-edge PRIVATE dfgap_edge CLI11::CLI11)
 
 dfgap_test(edge_config_test config_test.cc)
 target_link_libraries(edge_config_test PRIVATE dfgap_edge_config)
+
+# End to end with real peers (tests/edge/test_edge.py): replay of the shipped views scored by
+# dfgap-eval, determinism, a pymodbus client reading the running loop's results, SIGTERM.
+add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
+set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")

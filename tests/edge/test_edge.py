@@ -1,0 +1,177 @@
+"""dfgap-edge end to end: replay of the shipped views (splits and the shipped recording) scored
+by dfgap-eval, byte-identical results for the same input, a real Modbus client (pymodbus) reading
+the results the running loop publishes, SIGTERM mid-frame, the configuration's errors."""
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "plc"))
+import peer  # noqa: E402  (u32, f32 and the register addresses of docs/modbus.md)
+from pymodbus.client import ModbusTcpClient  # noqa: E402
+
+EDGE = os.environ.get("DFGAP_EDGE", "")
+EVAL = os.environ.get("DFGAP_EVAL", "")
+ROOT = Path(os.environ.get("DFGAP_SOURCE_DIR", Path(__file__).resolve().parents[2]))
+TINY = ROOT / "tests/fixtures/tiny"
+RECORDING = ROOT / "tests/fixtures/recordings/test-views.dfrec"
+SPLITS = [TINY / "test-seen", TINY / "test-unseen"]
+# The shipped model scores every detection below its configured 0.05 (model/engine/graph/README.md):
+# at 0.01 the replay has parts, masks and poses to compare and to publish.
+CONFIG = '[model]\nscore_threshold = 0.01\n[modbus]\nport = 0\nbind = "127.0.0.1"\n[log]\nlevel = "info"\n'
+FRAMES_PROCESSED, FRAMES_DROPPED, SEGMENTATION_TIME, POSE_TIME = 22, 24, 28, 29
+
+
+def edge(*args, **kw):
+    return subprocess.run([EDGE, *map(str, args)], capture_output=True, text=True, timeout=600, cwd=ROOT, **kw)
+
+
+class EdgeTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        if not EDGE or not EVAL:
+            raise RuntimeError("DFGAP_EDGE and DFGAP_EVAL must name the built tools (ctest sets them)")
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.dir = Path(cls.tmp.name)
+        cls.config = cls.dir / "edge.toml"
+        cls.config.write_text(CONFIG)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def replay(self, out, *inputs, extra=()):
+        r = edge("replay", "-c", self.config, *inputs, "-o", out, *extra)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        return r.stdout
+
+    def test_replay_of_the_shipped_views_is_scored(self):
+        out = self.dir / "splits"
+        summary = self.replay(out, *SPLITS)
+        print(summary.strip())
+        m = re.search(r"replay: (\d+) frames, (\d+) parts found, 0 failed, latency median [\d.]+ ms p99 [\d.]+ ms, "
+                      r"AP50 [\d.]+ \(seen [\d.]+, unseen [\d.]+\)", summary)
+        self.assertIsNotNone(m, summary)
+        self.assertEqual(int(m.group(1)), 4)
+        self.assertEqual(int(m.group(2)), 64)  # 16 part masks (max_parts) on each view at 0.01
+        lines = (out / "predictions.jsonl").read_text().splitlines()
+        self.assertEqual(len(lines), 4)
+        self.assertIn('"R":', lines[0])
+        self.assertIn('"rotation_deg":', lines[0])
+        self.assertEqual(sorted(p.name for p in (out / "overlays").iterdir()),
+                         sorted(f"{n}.png" for s in SPLITS for n in (s / "index.txt").read_text().split()))
+        ev = subprocess.run([EVAL, "--gt", SPLITS[0], "--gt", SPLITS[1], "--predictions", out / "predictions.jsonl"],
+                            capture_output=True, text=True, timeout=120)
+        self.assertEqual(ev.returncode, 0, ev.stderr)
+        print(ev.stdout)
+        self.assertIn("AP50", ev.stdout)
+
+    def test_replay_is_deterministic_and_the_recording_gives_the_splits_results(self):
+        a, b, rec = self.dir / "det-a", self.dir / "det-b", self.dir / "det-rec"
+        self.replay(a, *SPLITS, extra=["--no-overlays"])
+        self.replay(b, *SPLITS, extra=["--no-overlays"])
+        first = (a / "predictions.jsonl").read_bytes()
+        self.assertEqual(first, (b / "predictions.jsonl").read_bytes())
+        # The shipped recording holds the same four views as PNG frames, in name order.
+        names = self.dir / "names.txt"
+        names.write_text("".join((s / "index.txt").read_text() for s in SPLITS))
+        # The recording carries no camera: the pose stage gets the fixture's from the configuration.
+        cfg = self.dir / "rec.toml"
+        cfg.write_text(CONFIG + "[camera]\nintrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n")
+        r = edge("replay", "-c", cfg, RECORDING, "-o", rec, "--names", names, "--gt", SPLITS[0], "--gt", SPLITS[1],
+                 "--no-overlays")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("AP50", r.stdout)
+        self.assertEqual(first, (rec / "predictions.jsonl").read_bytes())
+
+    def test_run_publishes_to_a_modbus_client_and_stops_safely_on_sigterm(self):
+        recording = self.dir / "run-rec"
+        cfg = self.dir / "run.toml"
+        cfg.write_text(CONFIG.replace('level = "info"', 'level = "info"\nstats_interval_s = 1') +
+                       f'[camera]\nsource = "replay:{RECORDING}"\nloop = true\nwidth = 320\nheight = 320\n'
+                       f'intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n'
+                       f'[record]\nenabled = true\ndir = "{recording}"\n')
+        proc = subprocess.Popen([EDGE, "run", "-c", cfg], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                cwd=ROOT)
+        try:
+            port = None
+            log = []
+            deadline = time.monotonic() + 60
+            while port is None and time.monotonic() < deadline:
+                line = proc.stdout.readline()
+                log.append(line)
+                m = re.search(r"modbus tcp on 127\.0\.0\.1:(\d+)", line)
+                if m:
+                    port = int(m.group(1))
+            self.assertIsNotNone(port, "".join(log))
+            c = ModbusTcpClient("127.0.0.1", port=port)
+            self.assertTrue(c.connect())
+            regs = None
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline:
+                r = c.read_holding_registers(0, 50, slave=1)
+                self.assertFalse(r.isError(), r)
+                if peer.u32(r.registers, peer.RESULT_ID) >= 1:
+                    regs = r.registers
+                    break
+                time.sleep(0.05)
+            self.assertIsNotNone(regs, "no result published")
+            self.assertTrue(regs[peer.STATUS] & peer.ST_ONLINE)
+            self.assertTrue(regs[peer.STATUS] & peer.ST_RESULT_VALID)
+            self.assertEqual(regs[peer.PART_COUNT], 16)
+            self.assertGreaterEqual(peer.u32(regs, FRAMES_PROCESSED), 1)
+            self.assertGreater(regs[SEGMENTATION_TIME], 0)
+            self.assertGreater(regs[POSE_TIME], 0)
+            rec = c.read_holding_registers(peer.FLOAT_RECORDS, 20, slave=1).registers
+            self.assertEqual(peer.u32(rec, 0), peer.u32(regs, peer.RESULT_ID))  # the record's result id
+            self.assertEqual(rec[2], 2)  # slider_button, as the replay's predictions
+            score = peer.f32(rec, 6)
+            self.assertTrue(0.01 <= score <= 0.05, score)
+            z = peer.f32(rec, 12 + 4)  # camera-frame position z; the float array is in mm
+            self.assertTrue(1000 < z < 10000, z)
+            print(f"modbus: result {peer.u32(regs, peer.RESULT_ID)}, {regs[peer.PART_COUNT]} parts, first score "
+                  f"{score:.4f}, z {z:.0f} mm, segmentation {regs[SEGMENTATION_TIME] / 10:.1f} ms, "
+                  f"pose {regs[POSE_TIME] / 10:.1f} ms")
+            c.close()
+            # Mid-frame: the loop runs the model back to back on the looping recording.
+            proc.send_signal(signal.SIGTERM)
+            rest, _ = proc.communicate(timeout=60)
+            log.append(rest)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        text = "".join(log)
+        self.assertEqual(proc.returncode, 0, text)
+        self.assertIn("stopped by signal", text)
+        self.assertIn("outputs safe", text)
+        segments = sorted(p.name for p in recording.iterdir())
+        self.assertTrue(segments, "nothing recorded")
+        self.assertFalse([s for s in segments if s.endswith(".open")], segments)  # the segment was closed
+
+    def test_check_config_and_its_errors(self):
+        r = edge("check-config", ROOT / "app/edge/example.toml")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        bad = self.dir / "bad.toml"
+        bad.write_text("[modbus]\nport = 70000\n[camera]\nfromat = \"YUYV\"\n")
+        r = edge("check-config", bad)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn(f"{bad}:2:8: modbus.port: must be 0..65535 (is 70000)", r.stderr)
+        self.assertIn(f"{bad}:4:10: camera.fromat: unknown key", r.stderr)
+        r = edge("run", "-c", bad)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("modbus.port", r.stderr)
+
+    def test_every_subcommand_has_help(self):
+        for sub in ("run", "replay", "record", "check-config"):
+            r = edge(sub, "--help")
+            self.assertEqual(r.returncode, 0, sub)
+            self.assertIn("Usage", r.stdout)
+
+
+if __name__ == "__main__":
+    unittest.main()
