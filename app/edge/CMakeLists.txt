@@ -4,7 +4,7 @@ add_library(dfgap_edge_config toml_reader.cc config.cc)
 target_link_libraries(dfgap_edge_config PUBLIC dfgap_plc dfgap_gpio dfgap_camera dfgap_grasp
                       PRIVATE tomlplusplus::tomlplusplus)
 
-add_library(dfgap_edge log.cc slot_pipeline.cc perception.cc publisher.cc loop.cc results_writer.cc plc_interface.cc
+add_library(dfgap_edge area_resize.cc log.cc slot_pipeline.cc perception.cc publisher.cc loop.cc results_writer.cc plc_interface.cc
             service.cc scoring.cc)
 target_link_libraries(dfgap_edge PUBLIC dfgap_edge_config dfgap_engine_graph dfgap_part_record dfgap_eval
                       dfgap_overlay spdlog::spdlog)
@@ -21,3 +21,10 @@ add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
 set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
   ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+
+# Its own binary: it replaces malloc for the whole process to count allocations.
+dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
+target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge)
+
+dfgap_test(edge_area_resize_test area_resize_test.cc)
+target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)

@@ -1,5 +1,6 @@
 #include "app/edge/perception.h"
 
+#include "app/edge/area_resize.h"
 #include "app/edge/clock.h"
 
 #include <algorithm>
@@ -9,7 +10,6 @@
 #include <numbers>
 #include <sstream>
 
-#include <opencv2/imgproc.hpp>
 
 #include "model/engine/graph/box_head.h"
 #include "model/engine/graph/layers.h"
@@ -39,7 +39,8 @@ struct Perception::Impl {
   Detections det;
   PartMasks parts;
   int input_size = 0;
-  cv::Mat resized;  // [S, S] CV_8UC3, allocated once
+  std::optional<AreaResizer> resizer;
+  std::vector<uint8_t> resized;  // [S, S, 3], allocated once
 
   bool pose_built = false;
   Graph pose;
@@ -66,6 +67,7 @@ std::string Perception::describe() const {
   o << "; " << (impl_->pool ? "XNNPACK, " + std::to_string(impl_->pool->threads()) + " threads" : "reference kernels");
   o << "; input " << impl_->input_size << "x" << impl_->input_size << ", frames " << impl_->options.width << "x"
     << impl_->options.height;
+  if (!impl_->resizer->allocation_free()) o << " (an integer or upscaling resize: cv::resize, which allocates per frame)";
   return o.str();
 }
 
@@ -149,7 +151,8 @@ Result<std::unique_ptr<Perception>> Perception::create(const PerceptionOptions& 
     impl->pose_out = *po;
     impl->pose_built = true;
   }
-  impl->resized.create(impl->input_size, impl->input_size, CV_8UC3);
+  impl->resizer.emplace(options.width, options.height, impl->input_size, impl->input_size);
+  impl->resized.assign(size_t(impl->input_size) * size_t(impl->input_size) * 3, 0);
   return std::unique_ptr<Perception>(new Perception(std::move(impl)));
 }
 
@@ -159,11 +162,9 @@ Status Perception::run(std::span<const uint8_t> rgb, FrameResult& out) {
   if (rgb.size() != size_t(h) * size_t(w) * 3 || out.width != w || out.height != h)
     return Error{"perception: frame of the wrong size"};
   const int64_t t0 = monotonic_ns();
-  // const_cast: cv::Mat has no read-only view; resize only reads its source.
-  const cv::Mat src(h, w, CV_8UC3, const_cast<uint8_t*>(rgb.data()));
-  cv::resize(src, m.resized, cv::Size(s, s), 0, 0, cv::INTER_AREA);
+  m.resizer->resize(rgb, m.resized);
   float* input = m.seg.tensor(m.features.image).as<float>();
-  const uint8_t* px = m.resized.ptr<uint8_t>();
+  const uint8_t* px = m.resized.data();
   for (size_t i = 0, n = size_t(s) * size_t(s) * 3; i < n; ++i) input[i] = static_cast<float>(px[i]) / 255.0f;
   const int64_t t1 = monotonic_ns();
   if (Status st = m.seg.run(); !st) return st;

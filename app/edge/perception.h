@@ -5,7 +5,8 @@
 // and one XNNPACK pool. run() takes a packed RGB frame of the configured size and fills a
 // FrameResult; after the first call it allocates nothing.
 //
-// Preprocessing is predict.py's: cv::resize with INTER_AREA to the network's input, then / 255.
+// Preprocessing is predict.py's: cv::resize with INTER_AREA to the network's input (bit-exact,
+// allocation-free: area_resize.h), then / 255.
 #include <filesystem>
 #include <memory>
 #include <optional>

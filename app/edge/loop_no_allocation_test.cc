@@ -1,0 +1,126 @@
+// The whole frame loop allocates nothing per frame after warm-up: a raw RGB24 recording of the
+// shipped views replayed (looping) through capture, RGB conversion, preprocessing, both graphs
+// (segmentation and pose, XNNPACK), the grasp targets and the register snapshot, on the loop's
+// three threads. PNG frames are not used: OpenCV's decoder allocates per image. Counted with
+// common/malloc_counter.h over every thread, from the end of a warm-up frame to the end of
+// kCounted further frames.
+#include <atomic>
+#include <filesystem>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "app/edge/loop.h"
+#include "app/edge/service.h"
+#include "common/malloc_counter.h"
+#include "hal/camera/recorder.h"
+#include "hal/camera/replay_source.h"
+
+namespace dfgap::edge {
+namespace {
+
+constexpr int kWarmup = 2, kCounted = 6;
+
+std::filesystem::path source_dir() {
+  const char* d = std::getenv("DFGAP_SOURCE_DIR");
+  return d ? d : ".";
+}
+
+// The fixture's four views as RGB24 frames.
+std::filesystem::path raw_recording() {
+  const auto dir = std::filesystem::temp_directory_path() / ("dfgap-edge-raw-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  camera::RecorderConfig rc;
+  rc.dir = dir;
+  rc.min_free_bytes = 0;
+  auto rec = camera::Recorder::create(rc);
+  EXPECT_TRUE(rec.ok());
+  uint64_t seq = 0;
+  for (const char* split : {"test-seen", "test-unseen"}) {
+    std::vector<std::filesystem::path> images;
+    for (const auto& e : std::filesystem::directory_iterator(source_dir() / "tests/fixtures/tiny" / split / "rgb"))
+      images.push_back(e.path());
+    std::sort(images.begin(), images.end());
+    for (const auto& p : images) {
+      cv::Mat rgb;
+      cv::cvtColor(cv::imread(p.string(), cv::IMREAD_COLOR), rgb, cv::COLOR_BGR2RGB);
+      camera::Frame f;
+      f.format = camera::packed_format(uint32_t(rgb.cols), uint32_t(rgb.rows), camera::PixelFormat::kRGB24);
+      f.data = std::span<const uint8_t>(rgb.data, rgb.total() * 3);
+      f.sequence = seq;
+      f.t_monotonic = f.t_driver = std::chrono::milliseconds(33 * int64_t(seq));
+      ++seq;
+      EXPECT_TRUE((*rec)->write(f).ok());
+    }
+  }
+  EXPECT_TRUE((*rec)->close().ok());
+  return dir;
+}
+
+TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is AddressSanitizer's here";
+  cv::setNumThreads(0);
+  ASSERT_TRUE(setup_logging("warn").ok());
+  const auto dir = raw_recording();
+  camera::ReplayConfig rc;
+  rc.path = dir;
+  rc.loop = true;
+  auto src = camera::ReplaySource::open(rc);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+
+  EdgeConfig config = default_config();
+  config.model.path = source_dir() / "model/weights/dfgap-edge.dfgap";
+  config.model.score_threshold = 0.01;  // every part mask and pose computed (the shipped model scores below 0.05)
+  config.model.threads = 2;
+  config.log.stats_interval_s = 0;
+  const std::array<double, 4> k{507.455168378114, 507.455168378114, 159.5, 159.5};
+  auto perception = Perception::create(perception_options(config, 320, 320, k));
+  ASSERT_TRUE(perception.ok()) << perception.error().message;
+  ASSERT_TRUE((*perception)->has_pose());
+  auto plc = plc::PlcHandshake::create(config.modbus.map, config.modbus.handshake);
+  ASSERT_TRUE(plc.ok());
+  (*plc)->set_online(true);
+  auto converter = camera::RgbConverter::create();
+  ASSERT_TRUE(converter.ok());
+  Publisher publisher(**plc, config.grasp, base_from_camera(config), 0);
+
+  LoopOptions lo = loop_options(config);
+  lo.every_frame = true;
+  lo.recorded_timestamps = true;
+  std::atomic<bool> stop{false};
+  std::atomic<int> frames{0}, parts{0}, posed{0};
+  EdgeLoop loop(lo, **src, **converter, **perception, publisher, **plc, nullptr, [&](const FrameResult& r) {
+    const int n = ++frames;
+    if (n == kWarmup) {
+      malloc_counter::allocations = 0;
+      malloc_counter::counting = true;
+    } else if (n == kWarmup + kCounted) {
+      malloc_counter::counting = false;
+      stop = true;
+    }
+    if (n > kWarmup && n <= kWarmup + kCounted) {
+      parts += r.count;
+      for (int i = 0; i < r.count; ++i) posed += r.parts[size_t(i)].has_pose;
+    }
+  });
+  ASSERT_TRUE(loop.run(stop).ok());
+  malloc_counter::counting = false;
+  const long n = malloc_counter::allocations.load();
+  EXPECT_EQ(frames.load(), kWarmup + kCounted);
+  EXPECT_EQ(parts.load(), 16 * kCounted);  // 16 part masks a view at 0.01
+  EXPECT_EQ(posed.load(), 16 * kCounted);
+  EXPECT_EQ(n, 0) << n << " heap calls over " << kCounted << " frames";
+  std::filesystem::remove_all(dir);
+}
+
+// The hook sees the loop's set-up: the count above is not zero by construction.
+TEST(EdgeLoopNoAllocation, InterpositionCounts) {
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is AddressSanitizer's here";
+  EXPECT_GT(malloc_counter::allocations_in([] { SlotPipeline p(3, true); std::vector<FrameResult> v(2); }), 0);
+}
+
+}  // namespace
+}  // namespace dfgap::edge
