@@ -22,6 +22,7 @@ struct ReplayArgs {
   std::filesystem::path out;                  // predictions.jsonl, overlays/
   std::vector<std::filesystem::path> gt;      // ground-truth splits to score against (splits given as inputs count)
   std::filesystem::path names;                // a recording's view names, one a line, in frame order
+  std::filesystem::path model;                // replaces model.path
   bool overlays = true;
   bool modbus = true;
   std::optional<int> modbus_port;             // replaces modbus.port

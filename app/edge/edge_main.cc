@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   replay->add_option("-o,--out", replay_args.out, "Output folder: predictions.jsonl, overlays/")->required();
   replay->add_option("-c,--config", replay_args.common.config, "Configuration (TOML)");
   replay->add_option("--log-level", replay_args.common.log_level, "Replaces log.level");
+  replay->add_option("--model", replay_args.model, "Replaces model.path");
   replay->add_option("--gt", replay_args.gt, "Also score against this split's ground truth (repeatable)");
   replay->add_option("--names", names, "A recording's view names, one a line, in frame order");
   replay->add_option("--modbus-port", port, "Replaces modbus.port (0: any free port, logged)");

@@ -74,6 +74,7 @@ int replay_command(const ReplayArgs& args) {
   }
   cv::setNumThreads(0);  // OpenCV's TBB scheduler allocates now and then (hal/camera/rgb_conversion.h)
   config.modbus.tcp_enabled = config.modbus.tcp_enabled && args.modbus;
+  if (!args.model.empty()) config.model.path = args.model;
   if (args.modbus_port) config.modbus.tcp.port = static_cast<uint16_t>(*args.modbus_port);
   if (!args.modbus) config.modbus.rtu.device.clear();
 
