@@ -28,3 +28,8 @@ target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge)
 
 dfgap_test(edge_area_resize_test area_resize_test.cc)
 target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
+
+# The loop's overhead beyond inference as a ratio of the frame time (Google Benchmark; a tool,
+# not a timed test): build/app/edge/dfgap-edge-bench [--frames N] [--threads T].
+add_executable(dfgap-edge-bench loop_benchmark.cc)
+target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark)
