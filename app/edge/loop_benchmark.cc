@@ -92,6 +92,7 @@ void BM_Loop(benchmark::State& state) {
       camera::Frame f;
       f.format = camera::packed_format(uint32_t(v.cols), uint32_t(v.rows), camera::PixelFormat::kRGB24);
       f.data = std::span<const uint8_t>(v.data, v.total() * 3);
+      f.t_monotonic = f.t_driver = std::chrono::microseconds(33333 * int64_t(seq));  // 30 fps
       f.sequence = seq++;
       if (!(*rec)->write(f).ok()) return state.SkipWithError("recording");
     }
@@ -110,6 +111,7 @@ void BM_Loop(benchmark::State& state) {
     camera::ReplayConfig rc;
     rc.path = dir;
     rc.loop = true;
+    rc.paced = state.range(0) != 0;
     auto src = camera::ReplaySource::open(rc);
     if (!src) return state.SkipWithError(src.error().message.c_str());
     std::atomic<bool> stop{false};
@@ -162,7 +164,10 @@ int main(int argc, char** argv) {
   int n = static_cast<int>(rest.size());
   dfgap::edge::setup_logging("warn").ok();
   benchmark::RegisterBenchmark("ModelOnly", dfgap::edge::BM_ModelOnly)->Unit(benchmark::kMillisecond)->Iterations(dfgap::edge::g_frames);
-  benchmark::RegisterBenchmark("Loop", dfgap::edge::BM_Loop)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);
+  // Arg 0: the replay as fast as it reads (the capture thread converts without pause); arg 1:
+  // paced like a camera, 30 frames a second (the last frame of the loop runs straight into the first).
+  benchmark::RegisterBenchmark("Loop", dfgap::edge::BM_Loop)->Unit(benchmark::kMillisecond)->UseManualTime()
+      ->Iterations(1)->Arg(0)->Arg(1);
   benchmark::Initialize(&n, rest.data());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
