@@ -153,6 +153,17 @@ class EdgeTest(unittest.TestCase):
         self.assertTrue(segments, "nothing recorded")
         self.assertFalse([s for s in segments if s.endswith(".open")], segments)  # the segment was closed
 
+    def test_record_then_replay(self):
+        out = self.dir / "recorded.dfrec"
+        cfg = self.dir / "record.toml"
+        cfg.write_text(f'[camera]\nsource = "replay:{RECORDING}"\n')
+        r = edge("record", "-c", cfg, "-o", out, "--frames", 3)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("record: 3 frames", r.stdout)
+        r = edge("replay", "-c", self.config, out, "-o", self.dir / "recorded-replay", "--no-overlays")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("replay: 3 frames", r.stdout)
+
     def test_check_config_and_its_errors(self):
         r = edge("check-config", ROOT / "app/edge/example.toml")
         self.assertEqual(r.returncode, 0, r.stderr)
