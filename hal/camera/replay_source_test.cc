@@ -204,11 +204,15 @@ TEST(ReplaySource, ImageDirectoryWithBadImages) {
   EXPECT_EQ((*src)->format().pixel_format, PixelFormat::kRGB24);
   Frame f;
   std::vector<int> reds;
+  std::vector<std::string> names;
   while ((*src)->next(std::chrono::seconds(1), f) == Grab::kFrame) {
     ASSERT_EQ(f.data.size(), 64u * 48 * 3);
     reds.push_back(f.data[0]);  // RGB order: red first (the PNG's BGR scalar's third value)
+    names.push_back((*src)->image_name(f.sequence));
   }
   EXPECT_EQ(reds, (std::vector<int>{0, 30, 60}));
+  EXPECT_EQ(names, (std::vector<std::string>{"view0", "view1", "view2"}));  // the skipped ones keep their numbers
+  EXPECT_EQ((*src)->image_name(99), "");
   EXPECT_TRUE(mentions(problems, "view1b.png", "image is 32x32"));
   EXPECT_TRUE(mentions(problems, "view1c.jpg", "offset 0: not a decodable"));
   EXPECT_EQ((*src)->stats().rejected, 2u);
