@@ -14,8 +14,10 @@
 #include <gtest/gtest.h>
 
 #include "dataset/view.h"
+#include "model/engine/detect/paste_mask.h"
 #include "model/engine/graph/golden.h"
 #include "model/engine/graph/live_parts.h"
+#include "model/engine/graph/part_masks.h"
 #include "model/engine/graph/part_crops.h"
 #include "model/engine/graph/pose_test_network.h"
 #include "model/engine/test_scripts.h"
@@ -255,8 +257,9 @@ TEST(GraphPoseSetup, RefusesWhatItCannotRun) {
   EXPECT_NE(s.error().message.find("pose.vit.pos_embed: expected 1x82x192"), std::string::npos) << s.error().message;
 }
 
-// The crop step on the camera image and the part masks of the golden view (its ground-truth
-// parts: the shipped model detects none there), then the pose stage on its crops.
+// The crop step on the camera image and the part masks golden.py posed (torch's detections
+// pasted at the view's size, or the ground-truth parts when the model detects none), then the
+// pose stage on its crops.
 TEST(GraphPartCrops, MatchCropPyAndFeedThePoseStage) {
   Result<ModelFile> golden = ModelFile::open(testing::golden_path());
   ASSERT_TRUE(golden.ok()) << golden.error().message;
@@ -289,11 +292,29 @@ TEST(GraphPartCrops, MatchCropPyAndFeedThePoseStage) {
   std::memset(masks, 0, size_t(h) * w);
   classes[0] = 0;
   int m = 1;
-  for (const PartAnnotation& part : view->parts) {
-    if (m == kMaxParts) break;
-    uint8_t* mask = masks + int64_t{m} * h * w;
-    for (int i = 0; i < h * w; ++i) mask[i] = view->instance.ptr<int32_t>()[i] == part.instance_id ? 255 : 0;
-    classes[m++] = static_cast<int32_t>(part.cls);
+  // The part masks golden.py posed (_part_masks): torch's detections pasted at the view's size
+  // in detection order, the non-empty ones, when the model detected any; else the ground truth.
+  const nlohmann::json& golden_view = golden->meta()["golden"]["views"][0];
+  if (golden_view.value("pose_source", "") == "detections") {
+    Result<Tensor> boxes = golden->tensor("seg.view0.det.boxes"), probs = golden->tensor("seg.view0.det.masks");
+    Result<Tensor> labels = golden->tensor("seg.view0.det.labels");
+    ASSERT_TRUE(boxes.ok() && probs.ok() && labels.ok());
+    const int mm = static_cast<int>(probs->shape[1]);
+    const int size = golden->config()["seg"]["image_size"].get<int>();
+    for (int j = 0; j < boxes->shape[0] && m < kMaxParts; ++j) {
+      uint8_t* mask = masks + int64_t{m} * h * w;
+      detect::paste_mask(probs->as<const float>() + size_t(j) * mm * mm, mm,
+                         detect::box_to_view(boxes->as<const detect::Box>()[j], size, h, w), h, w, kMaskThreshold, mask);
+      if (std::count(mask, mask + size_t(h) * w, detect::kMaskInside) == 0) continue;
+      classes[m++] = labels->as<const int32_t>()[j] - 1;
+    }
+  } else {
+    for (const PartAnnotation& part : view->parts) {
+      if (m == kMaxParts) break;
+      uint8_t* mask = masks + int64_t{m} * h * w;
+      for (int i = 0; i < h * w; ++i) mask[i] = view->instance.ptr<int32_t>()[i] == part.instance_id ? 255 : 0;
+      classes[m++] = static_cast<int32_t>(part.cls);
+    }
   }
   *g->tensor(in.count).as<int32_t>() = m;
   ASSERT_TRUE(g->run().ok());
