@@ -21,12 +21,10 @@ int round_int(double v) { return static_cast<int>(std::nearbyint(v)); }
 // OpenCV's saturate_cast<short> (the map stores source pixels as int16, CV_16SC2).
 int saturate_short(int v) { return v < -32768 ? -32768 : (v > 32767 ? 32767 : v); }
 
-// OpenCV's fixed-point bilinear table, entry (fy * 32 + fx) the weights of the taps (x, y),
-// (x + 1, y), (x, y + 1), (x + 1, y + 1). Where the rounded weights do not sum to 2^15 OpenCV
-// corrects one of them; its search runs over entries 3..6 of a table of 4 (reading the next
-// entry, still zero then), so in effect a sum too small raises tap 3, and a sum too large is
-// corrected in the next entry, which is overwritten after: it stays uncorrected (unless tap 3 is
-// 0, the smallest then, which is lowered).
+// The fixed-point bilinear weights at 1/32 pixel that warpAffine's INTER_LINEAR uses: entry
+// (fy * 32 + fx) holds the taps (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1), each the product
+// of the 1-D weights rounded to units of 2^-15 (a weight of 1 saturates to 32767, as int16).
+// Tested bit for bit against cv::warpAffine (affine_crop_test.cc).
 struct BilinearTable {
   std::array<std::array<int16_t, 4>, kTab * kTab> w{};
   BilinearTable() {
@@ -35,18 +33,13 @@ struct BilinearTable {
         const float y = static_cast<float>(i) * (1.0f / kTab), x = static_cast<float>(j) * (1.0f / kTab);
         const float vy[2] = {1.0f - y, y}, vx[2] = {1.0f - x, x};
         std::array<int16_t, 4>& e = w[static_cast<size_t>(i * kTab + j)];
-        int sum = 0;
         for (int k1 = 0; k1 < 2; ++k1)
           for (int k2 = 0; k2 < 2; ++k2) {
             const float v = vy[k1] * vx[k2];
             // saturate_cast<short>: the weight 1 (2^15) is stored as 32767
             e[static_cast<size_t>(k1 * 2 + k2)] =
                 static_cast<int16_t>(saturate_short(round_int(static_cast<double>(v * kCoefScale))));
-            sum += e[static_cast<size_t>(k1 * 2 + k2)];
           }
-        const int diff = sum - kCoefScale;
-        // mk / Mk start at tap 3; a zero in the (still empty) next entry is smaller when tap 3 > 0.
-        if (diff < 0 || (diff > 0 && e[3] <= 0)) e[3] = static_cast<int16_t>(e[3] - diff);
       }
   }
 };
