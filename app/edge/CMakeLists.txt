@@ -33,3 +33,6 @@ target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
 # not a timed test): build/app/edge/dfgap-edge-bench [--frames N] [--threads T].
 add_executable(dfgap-edge-bench loop_benchmark.cc)
 target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark)
+
+dfgap_test(edge_slot_pipeline_test slot_pipeline_test.cc log_test.cc)
+target_link_libraries(edge_slot_pipeline_test PRIVATE dfgap_edge)

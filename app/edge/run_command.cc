@@ -83,7 +83,10 @@ int run_command(const CommonArgs& common) {
         if (Status s = write_overlay(config.output.overlays, name, r, intrinsics); !s)
           spdlog::error("{}", s.error().message);
     };
-  EdgeLoop loop(loop_options(config), **source, **converter, **perception, publisher, hs, recorder.get(), sink);
+  LoopOptions lo = loop_options(config);
+  // A replayed camera carries its recording's timestamps, not this run's clock.
+  lo.recorded_timestamps = config.camera.source.rfind("replay:", 0) == 0;
+  EdgeLoop loop(lo, **source, **converter, **perception, publisher, hs, recorder.get(), sink);
   hs.set_online(true);
   spdlog::info("online: trigger {}", config.trigger.mode == TriggerMode::kFreeRun ? "free-run"
                                      : config.trigger.mode == TriggerMode::kGpio  ? "gpio"

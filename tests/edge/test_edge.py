@@ -125,6 +125,7 @@ class EdgeTest(unittest.TestCase):
             self.assertTrue(regs[peer.STATUS] & peer.ST_RESULT_VALID)
             self.assertEqual(regs[peer.PART_COUNT], 16)
             self.assertGreaterEqual(peer.u32(regs, FRAMES_PROCESSED), 1)
+            self.assertGreater(peer.u32(regs, FRAMES_DROPPED), 0)  # the unpaced replay outruns the model: latest wins
             self.assertGreater(regs[SEGMENTATION_TIME], 0)
             self.assertGreater(regs[POSE_TIME], 0)
             rec = c.read_holding_registers(peer.FLOAT_RECORDS, 20, slave=1).registers
@@ -152,6 +153,73 @@ class EdgeTest(unittest.TestCase):
         segments = sorted(p.name for p in recording.iterdir())
         self.assertTrue(segments, "nothing recorded")
         self.assertFalse([s for s in segments if s.endswith(".open")], segments)  # the segment was closed
+
+    def start_run(self, cfg):
+        proc = subprocess.Popen([EDGE, "run", "-c", cfg], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                cwd=ROOT)
+        log, port = [], None
+        deadline = time.monotonic() + 60
+        while port is None and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            log.append(line)
+            m = re.search(r"modbus tcp on 127\.0\.0\.1:(\d+)", line)
+            if m:
+                port = int(m.group(1))
+        self.assertIsNotNone(port, "".join(log))
+        return proc, port, log
+
+    def test_modbus_trigger_handshake_through_the_loop(self):
+        cfg = self.dir / "trigger.toml"
+        cfg.write_text(CONFIG + f'[camera]\nsource = "replay:{RECORDING}"\nloop = true\npaced = true\n'
+                       f'intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n'
+                       '[trigger]\nmode = "modbus"\n')
+        proc, port, log = self.start_run(cfg)
+        try:
+            c = ModbusTcpClient("127.0.0.1", port=port)
+            self.assertTrue(c.connect())
+
+            def status():
+                return c.read_holding_registers(0, 50, slave=1).registers
+
+            def await_bits(bits, clear=0):
+                deadline = time.monotonic() + 60
+                while time.monotonic() < deadline:
+                    r = status()
+                    if (r[peer.STATUS] & bits) == bits and not (r[peer.STATUS] & clear):
+                        return r
+                    time.sleep(0.02)
+                self.fail(f"status {status()[peer.STATUS]:#x} never had {bits:#x} without {clear:#x}")
+
+            en = peer.CTL_TRIGGER_ENABLE
+            self.assertFalse(c.write_register(peer.CONTROL, en, slave=1).isError())
+            await_bits(peer.ST_READY | peer.ST_ONLINE)
+            for n in (1, 2):
+                c.write_register(peer.CONTROL, en | peer.CTL_TRIGGER, slave=1)
+                r = await_bits(peer.ST_RESULT_VALID, peer.ST_BUSY)
+                self.assertEqual(peer.u32(r, peer.RESULT_TRIGGER_ID), n)
+                self.assertEqual(peer.u32(r, peer.RESULT_ID), n)
+                self.assertEqual(r[peer.PART_COUNT], 16)
+                c.write_register(peer.CONTROL, en, slave=1)
+                c.write_register(peer.CONTROL, en | peer.CTL_RESULT_ACK, slave=1)
+                await_bits(peer.ST_READY, peer.ST_RESULT_VALID)
+                c.write_register(peer.CONTROL, en, slave=1)
+            # Not ready (a result latched, unacknowledged) -> the next trigger is missed and counted.
+            c.write_register(peer.CONTROL, en | peer.CTL_TRIGGER, slave=1)
+            await_bits(peer.ST_RESULT_VALID, peer.ST_BUSY)
+            c.write_register(peer.CONTROL, en, slave=1)
+            c.write_register(peer.CONTROL, en | peer.CTL_TRIGGER, slave=1)
+            r = status()
+            self.assertTrue(r[peer.STATUS] & peer.ST_MISSED)
+            self.assertEqual(peer.u32(r, peer.MISSED_TRIGGERS), 1)
+            c.close()
+            proc.send_signal(signal.SIGTERM)
+            rest, _ = proc.communicate(timeout=60)
+            log.append(rest)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        self.assertEqual(proc.returncode, 0, "".join(log))
+        self.assertIn("triggers 3", "".join(log))
 
     def test_record_then_replay(self):
         out = self.dir / "recorded.dfrec"
