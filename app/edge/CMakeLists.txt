@@ -36,3 +36,5 @@ target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark)
 
 dfgap_test(edge_slot_pipeline_test slot_pipeline_test.cc log_test.cc)
 target_link_libraries(edge_slot_pipeline_test PRIVATE dfgap_edge)
+dfgap_test(edge_publish_test publisher_test.cc results_writer_test.cc)
+target_link_libraries(edge_publish_test PRIVATE dfgap_edge)

@@ -25,7 +25,7 @@ void Publisher::publish(FrameResult& r, const plc::LoopDiagnostics& counters) {
     const PartResult& p = r.parts[size_t(i)];
     const auto cls = static_cast<PartClass>(std::clamp(p.part_class, 0, kNumPartClasses - 1));
     if (p.has_pose) {
-      PartPose pose;
+      GraspPart pose;
       pose.part_class = cls;
       for (int row = 0; row < 3; ++row)
         for (int col = 0; col < 3; ++col) pose.rotation(row, col) = p.rotation[size_t(3 * row + col)];

@@ -1,6 +1,6 @@
 #pragma once
 // Replay's predictions scored against ground-truth splits (eval/evaluator.h), as the summary's
-// words. Its own file: the dataset's PartPose and the grasp module's share a name.
+// words.
 #include <filesystem>
 #include <string>
 #include <vector>

@@ -29,7 +29,7 @@ Eigen::Quaterniond canonical(const Eigen::Quaterniond& q) {
   return n;
 }
 
-GraspTarget grasp_target(const PartPose& part, const GraspConfig& c) {
+GraspTarget grasp_target(const GraspPart& part, const GraspConfig& c) {
   const Eigen::Vector3d X = part.rotation.col(0), Y = part.rotation.col(1), Z = part.rotation.col(2);
   const Eigen::Vector3d& t = part.position;
   const Eigen::Vector3d s = part.size.value_or(c.nominal_size[static_cast<size_t>(part.part_class)]);

@@ -49,7 +49,9 @@ struct GraspConfig {
   }};
 };
 
-struct PartPose {
+// A part as grasp planning needs it: class, pose and size. Not named PartPose: dataset/view.h has
+// a PartPose (R, t) in this namespace too, and dfgap-edge links both.
+struct GraspPart {
   PartClass part_class = PartClass::kLineFixedHandle;
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // part frame -> camera (columns: part x, y, z)
   Eigen::Vector3d position = Eigen::Vector3d::Zero();      // part bbox centre, m
@@ -67,7 +69,7 @@ struct GraspTarget {
   bool is_rotation() const { return motion == Motion::kRotateHinge || motion == Motion::kTurnKnob; }
 };
 
-GraspTarget grasp_target(const PartPose& part, const GraspConfig& config);
+GraspTarget grasp_target(const GraspPart& part, const GraspConfig& config);
 // The same target in another frame: T maps points of the target's frame into it (for the robot
 // base frame: T = base <- camera, the hand-eye calibration).
 GraspTarget transform(const GraspTarget& target, const Eigen::Isometry3d& T);

@@ -19,7 +19,7 @@ plc::FrameValues frame_values(const Eigen::Matrix3d& rotation, const Eigen::Vect
   return f;
 }
 
-plc::PartRecord part_record(const PartPose& pose, double score, double uncertainty, const GraspConfig& grasp,
+plc::PartRecord part_record(const GraspPart& pose, double score, double uncertainty, const GraspConfig& grasp,
                             const std::optional<Eigen::Isometry3d>& base_from_camera) {
   const GraspTarget g = grasp_target(pose, grasp);
   plc::PartRecord p;

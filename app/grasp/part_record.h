@@ -16,7 +16,7 @@ plc::FrameValues frame_values(const Eigen::Matrix3d& rotation, const Eigen::Vect
 
 // The whole record: class, score, uncertainty, grasp and motion in the camera frame and, with a
 // hand-eye transform (base <- camera), in the robot base frame too.
-plc::PartRecord part_record(const PartPose& pose, double score, double uncertainty, const GraspConfig& grasp,
+plc::PartRecord part_record(const GraspPart& pose, double score, double uncertainty, const GraspConfig& grasp,
                             const std::optional<Eigen::Isometry3d>& base_from_camera);
 
 }  // namespace dfgap

@@ -37,7 +37,7 @@ void fill_synthetic_parts(int n, const GraspConfig& grasp, const std::optional<E
   n = std::clamp(n, 0, plc::kMaxPartsCap);
   for (int i = 0; i < n; ++i) {
     const auto cls = static_cast<PartClass>(i % kNumPartClasses);
-    const PartPose pose{cls, facing_rotation(cls), {-0.2 + 0.1 * (i % 5), -0.1 + 0.1 * (i / 5), 0.8}, std::nullopt};
+    const GraspPart pose{cls, facing_rotation(cls), {-0.2 + 0.1 * (i % 5), -0.1 + 0.1 * (i / 5), 0.8}, std::nullopt};
     snapshot.parts[size_t(i)] = part_record(pose, 0.95 - 0.01 * i, 0.02 + 0.001 * i, grasp, base_from_camera);
   }
   snapshot.count = static_cast<uint16_t>(n);
