@@ -109,7 +109,9 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
   ASSERT_TRUE(loop.run(stop).ok());
   malloc_counter::counting = false;
   const long n = malloc_counter::allocations.load();
-  EXPECT_EQ(frames.load(), kWarmup + kCounted);
+  // The frame already in the model when stop came is finished and published too.
+  EXPECT_GE(frames.load(), kWarmup + kCounted);
+  EXPECT_LE(frames.load(), kWarmup + kCounted + 1);
   EXPECT_EQ(parts.load(), 16 * kCounted);  // 16 part masks a view at 0.01
   EXPECT_EQ(posed.load(), 16 * kCounted);
   EXPECT_EQ(n, 0) << n << " heap calls over " << kCounted << " frames";
