@@ -45,7 +45,7 @@ void Publisher::publish(FrameResult& r, const plc::LoopDiagnostics& counters) {
   const int64_t now = monotonic_ns();
   s.latency_us = static_cast<uint32_t>(std::max<int64_t>(0, now - r.t_capture) / 1000);
   r.times.publish = now - start;
-  plc_.publish(s);
+  // Diagnostics first: a PLC that sees the new result id then reads this frame's counters.
   plc::LoopDiagnostics d = counters;
   d.capture_us = double(r.times.capture) / 1e3;
   d.preprocess_us = double(r.times.preprocess) / 1e3;
@@ -53,6 +53,7 @@ void Publisher::publish(FrameResult& r, const plc::LoopDiagnostics& counters) {
   d.pose_us = double(r.times.pose) / 1e3;
   d.publish_us = double(r.times.publish) / 1e3;
   plc_.set_diagnostics(d);
+  plc_.publish(s);
 }
 
 }  // namespace dfgap::edge
