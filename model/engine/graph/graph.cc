@@ -1,6 +1,7 @@
 #include "model/engine/graph/graph.h"
 
 #include <algorithm>
+#include <chrono>
 #include <utility>
 
 namespace dfgap::engine::graph {
@@ -9,6 +10,21 @@ Status Graph::run() const {
   const std::span<const Tensor> views(views_);
   for (size_t i = 0; i < steps_.size(); ++i)
     if (Status s = steps_[i](views); !s) return with_context(step_names_[i], s.error());
+  return Status::Ok();
+}
+
+Status Graph::run_profiled(std::span<int64_t> ns_per_step) const {
+  if (ns_per_step.size() != steps_.size())
+    return Error{"run_profiled: " + std::to_string(ns_per_step.size()) + " entries for " +
+                 std::to_string(steps_.size()) + " steps"};
+  const std::span<const Tensor> views(views_);
+  using Clock = std::chrono::steady_clock;
+  for (size_t i = 0; i < steps_.size(); ++i) {
+    const Clock::time_point start = Clock::now();
+    const Status s = steps_[i](views);
+    ns_per_step[i] = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+    if (!s) return with_context(step_names_[i], s.error());
+  }
   return Status::Ok();
 }
 

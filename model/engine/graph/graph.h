@@ -6,6 +6,7 @@
 //
 // Steps receive the resolved views by tensor id rather than holding pointers, so a Graph can be
 // moved after it is built; weights a step needs (folded at setup) are owned by the graph.
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
@@ -30,10 +31,17 @@ class Graph {
  public:
   // Every step in order; the first failing step's error, prefixed by its name.
   Status run() const;
+  // The same, also writing each step's wall time (steady clock, nanoseconds) to ns_per_step[i]
+  // for the benchmark's per-stage figures, without allocating; ns_per_step must hold steps()
+  // entries. Steps after a failing one are not run and keep what the span held.
+  Status run_profiled(std::span<int64_t> ns_per_step) const;
   const Tensor& tensor(TensorId id) const { return views_[static_cast<size_t>(id)]; }
   const ArenaPlan& plan() const { return plan_; }
   const std::string& report() const { return report_; }
   size_t steps() const { return steps_.size(); }
+  // The steps' names in run order (a module's state_dict name, e.g. "seg.backbone.conv1.0", or the
+  // operation's, e.g. "concat", for steps that belong to no module).
+  std::span<const std::string> step_names() const { return step_names_; }
 
  private:
   friend class GraphBuilder;

@@ -2,6 +2,9 @@
 // setup errors on the shipped model; no golden tensors needed.
 #include "model/engine/graph/graph.h"
 
+#include <chrono>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "model/engine/aligned_block.h"
@@ -86,6 +89,62 @@ TEST(GraphBuilder, StepAtBuildErrorNamesTheStep) {
   Result<Graph> g = b.build(0, 0);
   ASSERT_FALSE(g.ok());
   EXPECT_EQ(g.error().message, "late: cannot");
+}
+
+// Each step's time lands in its own entry: a step that waits 20 ms is timed at least that, the
+// copy steps around it at far less; the names come in run order.
+TEST(GraphBuilder, RunProfiledTimesEachStep) {
+  GraphBuilder b;
+  const Shape s{1, 4, 4, 2};
+  const TensorId x = b.input("x", s);
+  const TensorId y = b.tensor("y", s);
+  b.step("y", {x}, {y}, copy_step(x, y));
+  b.step("waits", {y}, {y}, [](std::span<const Tensor>) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(20);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+    return Status::Ok();
+  });
+  const TensorId z = b.tensor("z", s);
+  b.step("z", {y}, {z}, copy_step(y, z));
+  b.output(z);
+  Result<Graph> g = b.build(0, 0);
+  ASSERT_TRUE(g.ok()) << g.error().message;
+  ASSERT_EQ(g->step_names().size(), 3u);
+  EXPECT_EQ(g->step_names()[0], "y");
+  EXPECT_EQ(g->step_names()[1], "waits");
+  EXPECT_EQ(g->step_names()[2], "z");
+  for (int64_t i = 0; i < s.elements(); ++i) g->tensor(x).as<float>()[i] = 5.0f;
+  std::vector<int64_t> ns(3, -1);
+  ASSERT_TRUE(g->run_profiled(ns).ok());
+  EXPECT_GE(ns[1], 20'000'000);
+  EXPECT_GE(ns[0], 0);
+  EXPECT_GE(ns[2], 0);
+  EXPECT_LT(ns[0], ns[1]);
+  EXPECT_LT(ns[2], ns[1]);
+  EXPECT_EQ(g->tensor(z).as<const float>()[0], 7.0f);  // the steps really ran
+  std::vector<int64_t> short_span(2);
+  const Status wrong = g->run_profiled(short_span);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_EQ(wrong.error().message, "run_profiled: 2 entries for 3 steps");
+}
+
+TEST(GraphBuilder, RunProfiledNamesTheFailingStep) {
+  GraphBuilder b;
+  const TensorId x = b.input("x", Shape{4});
+  b.step("refuses", {x}, {x}, [](std::span<const Tensor>) -> Status { return Error{"no"}; });
+  b.step("never", {x}, {x}, [](std::span<const Tensor>) -> Status {
+    ADD_FAILURE() << "ran after a failed step";
+    return Status::Ok();
+  });
+  Result<Graph> g = b.build(0, 0);
+  ASSERT_TRUE(g.ok());
+  std::vector<int64_t> ns(2, -1);
+  const Status s = g->run_profiled(ns);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().message, "refuses: no");
+  EXPECT_GE(ns[0], 0);
+  EXPECT_EQ(ns[1], -1);
 }
 
 class GraphLayers : public ::testing::Test {

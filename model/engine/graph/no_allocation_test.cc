@@ -2,6 +2,7 @@
 // thread during repeated runs is counted (common/malloc_counter.h, which replaces malloc in this binary).
 #include <chrono>
 #include <cstdio>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -39,11 +40,14 @@ void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
   bool ok = true;
   constexpr int kRuns = 3;
   const auto start = std::chrono::steady_clock::now();
+  std::vector<int64_t> ns_per_step(net->graph.steps());
   const long calls = allocations_in([&] {
     for (int i = 0; i < kRuns; ++i) {
       fill();
       ok = net->graph.run().ok() && ok;
     }
+    fill();
+    ok = net->graph.run_profiled(ns_per_step).ok() && ok;  // what the benchmark calls
   });
   const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
   EXPECT_TRUE(ok) << what;

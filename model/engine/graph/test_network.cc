@@ -5,8 +5,8 @@
 
 namespace dfgap::engine::graph::testing {
 
-Result<SegmentationNetwork> build_segmentation(const ops::xnn::ThreadPool* xnnpack) {
-  Result<ModelFile> file = ModelFile::open(weights_path());
+Result<SegmentationNetwork> build_segmentation(const ops::xnn::ThreadPool* xnnpack, const std::string& model) {
+  Result<ModelFile> file = ModelFile::open(model.empty() ? weights_path() : model);
   if (!file) return file.error();
   const nlohmann::json seg = file->config()["seg"];
   const std::vector<std::string> convs = conv_weight_names(*file, kSegmentationConvModules);

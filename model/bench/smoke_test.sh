@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# ctest BenchToolOneFrame: dfgap-bench and the PyTorch peer for one frame on the shipped model,
+# with OpenCV on a fresh export of its two graphs, and report.py's table from their figures;
+# every exit status 0 and every table well-formed (check_table.py). Times are not checked.
+set -euo pipefail
+bench=$1 out=$2
+root=$(pwd)
+model=$root/model/weights/dfgap-edge.dfgap
+rm -rf "$out" && mkdir -p "$out"
+py=/usr/bin/python3
+$py model/bench/torch_peer.py frame --model "$model" --split tests/fixtures/tiny/test-seen --out "$out/frame"
+(cd model/train && $py -m dfgap.onnx_export --model "$model" --out "$out/onnx" \
+   --graph seg_backbone_opencv --graph pose_vit > "$out/export.log" 2>&1) || { cat "$out/export.log"; exit 1; }
+"$bench" --model "$model" --frame "$out/frame" --onnx "$out/onnx" --iterations 1 --warmup 0 \
+  --json "$out/ours.json" | tee "$out/bench.txt"
+$py model/bench/check_table.py "$out/bench.txt" --stages backbone MPM "fuse + pyramid" "RPN + heads" \
+  --opencv backbone pose_vit
+$py model/bench/torch_peer.py time --model "$model" --frame "$out/frame" --iterations 1 --warmup 0 \
+  --json "$out/torch.json"
+$py model/bench/report.py --ours "$out/ours.json" --peer "$out/torch.json" | tee "$out/report.md"
+$py model/bench/check_table.py "$out/report.md" --report
+echo "smoke test passed"
