@@ -214,6 +214,18 @@ int main(int argc, char** argv) {
     j["whole_ms"] = t.whole_ms;
     j["spans"] = spans;
     j["opencv"] = {{"version", CV_VERSION}, {"spans", opencv}};
+    // Every frame's figures, so that report.py can pool rounds run at different times.
+    nlohmann::json samples = {{"stages", nlohmann::json::object()}, {"whole", nlohmann::json::array()},
+                              {"spans", nlohmann::json::object()}};
+    for (const std::vector<int64_t>& it : timed) {
+      const FrameTiming one = summarize(stages, {it});
+      for (const StageTiming& s : one.stages) samples["stages"][s.name].push_back(s.median_ms);
+      samples["whole"].push_back(one.whole_ms);
+      const nlohmann::json one_spans = our_spans(one, graph.step_names());
+      for (auto it2 = one_spans.begin(); it2 != one_spans.end(); ++it2) samples["spans"][it2.key()].push_back(*it2);
+    }
+    j["samples"] = samples;
+    for (const PeerRun& p : peers) j["opencv"]["samples"][p.span] = p.ms;
     std::ofstream out(json_out);
     out << j.dump(1) << "\n";
     if (!out) return fail(kRunFailed, json_out + ": cannot write");

@@ -74,9 +74,13 @@ function median(v) {
   }
   const version = require('onnxruntime-node/package.json').version;
   const spans = {};
-  for (const r of runs) spans[r.span] = median(r.ms);
+  const samples = {};
+  for (const r of runs) {
+    spans[r.span] = median(r.ms);
+    samples[r.span] = r.ms;
+  }
   fs.writeFileSync(a.json, JSON.stringify({peer: 'onnxruntime', version, threads: a.threads, iterations: a.iterations,
-                                           warmup: a.warmup, frame: frame.source, spans}, null, 1) + '\n');
+                                           warmup: a.warmup, frame: frame.source, spans, samples}, null, 1) + '\n');
 })().catch((e) => {
   console.error(`ort_peer.js: error: ${e.message}`);
   process.exit(1);

@@ -1,12 +1,12 @@
 """The benchmark's tables (docs/performance.md) from dfgap-bench --json and the peers' JSON:
 
-    /usr/bin/python3 model/bench/report.py --ours OURS.json [--peer TORCH.json] [--peer ORT.json]
+    /usr/bin/python3 model/bench/report.py --ours OURS.json ... [--peer TORCH.json ...] [--peer ORT.json ...]
     /usr/bin/python3 model/bench/report.py --splice REPORT.md --into docs/performance.md
 
 The first prints one markdown section (a config at a thread count): the engine's stages, arena
 and weight bytes, then every span with each peer's median and its ratio to ours (peer / ours:
 above 1, the engine is faster). A ratio is given only where the spans compute the same thing;
-SPANS says what each covers. --splice puts REPORT.md between the benchmark markers of the doc.
+SPANS says what each covers. Each file given more than once (one per round) is pooled. --splice puts REPORT.md between the benchmark markers of the doc.
 """
 
 import argparse
@@ -36,6 +36,43 @@ def _ratio(peer, ours):
     return "-" if peer is None or ours is None or ours <= 0 else f"{peer / ours:.2f}"
 
 
+def _median(values):
+    v = sorted(values)
+    n = len(v)
+    if not n:
+        return None
+    return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2
+
+
+def _pooled(dicts):
+    """{key: every round's samples} -> {key: median}."""
+    keys = []
+    for d in dicts:
+        keys += [k for k in d if k not in keys]
+    return {k: _median([x for d in dicts for x in d.get(k, [])]) for k in keys}
+
+
+def pool(results):
+    """One peer's rounds (run at different times, so that the machine's load falls on every peer
+    alike) as one result: every frame's figure pooled and the medians taken again."""
+    first = dict(results[0])
+    for r in results[1:]:
+        for key in ("threads", "peer", "label", "image_size"):
+            if r.get(key) != first.get(key):
+                raise ValueError(f"rounds differ in {key}: {first.get(key)} and {r.get(key)}")
+    first["iterations"] = sum(r["iterations"] for r in results)
+    first["rounds"] = len(results)
+    if "peer" in first:  # a peer script's result
+        first["spans"] = _pooled([r["samples"] for r in results])
+        return first
+    stages = _pooled([r["samples"]["stages"] for r in results])
+    first["stages"] = [dict(s, ms=stages[s["name"]]) for s in first["stages"]]
+    first["whole_ms"] = _median([x for r in results for x in r["samples"]["whole"]])
+    first["spans"] = _pooled([r["samples"]["spans"] for r in results])
+    first["opencv"] = dict(first["opencv"], spans=_pooled([r["opencv"].get("samples", {}) for r in results]))
+    return first
+
+
 def section(ours, peers):
     by_name = {"opencv": ours.get("opencv", {}).get("spans", {})}
     versions = {"opencv": ours.get("opencv", {}).get("version", "")}
@@ -46,7 +83,9 @@ def section(ours, peers):
             raise ValueError(f"{p['peer']} ran {p['threads']} threads, ours {ours['threads']}")
     t = ours["threads"]
     lines = [f"### {ours['label']} config, {ours['image_size']} px, {t} thread{'s' if t != 1 else ''}", ""]
-    lines.append(f"Frame: {ours['frame']}; {ours['iterations']} timed frames after {ours['warmup']} warm-up, medians. "
+    lines.append(f"Frame: {ours['frame']}; {ours['iterations']} timed frames per peer ({ours.get('rounds', 1)} "
+                 f"round{'s' if ours.get('rounds', 1) != 1 else ''}, the peers in turn, {ours['warmup']} warm-up "
+                 f"frames each), medians. "
                  f"Peers: " + ", ".join(f"{label} {versions[k]}" for k, label in PEERS if k in by_name and by_name[k]) + ".")
     lines += ["", "| engine stage | steps | median ms |", "|---|---:|---:|"]
     for s in ours["stages"]:
@@ -82,8 +121,8 @@ def splice(report_path, doc_path):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="report.py", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--ours")
-    ap.add_argument("--peer", action="append", default=[])
+    ap.add_argument("--ours", action="append", default=[], help="dfgap-bench --json (repeat: one per round)")
+    ap.add_argument("--peer", action="append", default=[], help="a peer's JSON (repeat: peers and rounds)")
     ap.add_argument("--splice")
     ap.add_argument("--into")
     a = ap.parse_args(argv)
@@ -95,11 +134,16 @@ def main(argv=None) -> int:
             return 0
         if not a.ours:
             ap.error("--ours is required")
-        loaded = []
-        for path in [a.ours] + a.peer:
-            with open(path) as f:
-                loaded.append(json.load(f))
-        sys.stdout.write(section(loaded[0], loaded[1:]))
+        def load(paths):
+            out = []
+            for path in paths:
+                with open(path) as f:
+                    out.append(json.load(f))
+            return out
+        peers = {}
+        for r in load(a.peer):
+            peers.setdefault(r["peer"], []).append(r)
+        sys.stdout.write(section(pool(load(a.ours)), [pool(rounds) for rounds in peers.values()]))
     except (OSError, ValueError, KeyError) as e:
         print(f"report.py: error: {e}", file=sys.stderr)
         return 2

@@ -103,7 +103,7 @@ def time_spans(model: str, frame_dir: str, threads: int, iterations: int, warmup
                     ms[k].append((time.perf_counter() - t0) * 1e3)
     return {"peer": "pytorch", "version": torch.__version__, "blas": _blas(), "threads": threads,
             "iterations": iterations, "warmup": warmup, "frame": source,
-            "spans": {k: float(np.median(v)) for k, v in ms.items()}}
+            "spans": {k: float(np.median(v)) for k, v in ms.items()}, "samples": ms}
 
 
 def _blas() -> str:
