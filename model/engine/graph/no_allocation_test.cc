@@ -52,7 +52,8 @@ void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
   const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
   EXPECT_TRUE(ok) << what;
   EXPECT_EQ(calls, 0) << what;
-  std::printf("%s: %d runs, %.0f ms per run (%zu steps)\n", what, kRuns, took.count() / kRuns, net->graph.steps());
+  std::printf("%s: %d runs, %.0f ms per run (%zu steps)\n", what, kRuns + 1, took.count() / (kRuns + 1),
+              net->graph.steps());
 }
 
 TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) { expect_no_allocation(nullptr, "reference"); }
