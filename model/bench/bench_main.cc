@@ -197,6 +197,20 @@ int main(int argc, char** argv) {
         std::printf("| %s | %s | - | %.2f | - |\n", p.span.c_str(), p.file.c_str(), theirs);
     }
   }
+  // The backbone's stride-4 and stride-8 maps against OpenCV's on the same frame.
+  nlohmann::json agreement = nlohmann::json::object();
+  for (const PeerRun& p : peers) {
+    if (p.span != "backbone") continue;
+    const std::pair<const char*, dfgap::engine::graph::TensorId> ours[] = {{"stride4", net->features.stride4},
+                                                                           {"stride8", net->features.stride8}};
+    for (const auto& [name, id] : ours)
+      for (const cv::Mat& m : p.net->outputs())
+        if (std::optional<double> e = max_relative_error(m, graph.tensor(id))) agreement[name] = *e;
+    std::printf("\nOpenCV's backbone against ours on this frame, max |a - b| / max |b|:");
+    for (auto it = agreement.begin(); it != agreement.end(); ++it)
+      std::printf(" %s %.2g", it.key().c_str(), it->get<double>());
+    std::printf("\n");
+  }
   if (!json_out.empty()) {
     nlohmann::json j;
     j["label"] = label;
@@ -213,7 +227,7 @@ int main(int argc, char** argv) {
     for (const StageTiming& s : t.stages) j["stages"].push_back({{"name", s.name}, {"steps", s.steps}, {"ms", s.median_ms}});
     j["whole_ms"] = t.whole_ms;
     j["spans"] = spans;
-    j["opencv"] = {{"version", CV_VERSION}, {"spans", opencv}};
+    j["opencv"] = {{"version", CV_VERSION}, {"spans", opencv}, {"backbone_max_relative_error", agreement}};
     // Every frame's figures, so that report.py can pool rounds run at different times.
     nlohmann::json samples = {{"stages", nlohmann::json::object()}, {"whole", nlohmann::json::array()},
                               {"spans", nlohmann::json::object()}};

@@ -1,5 +1,6 @@
 """Checks the benchmark's printed tables are well-formed (ctest BenchToolOneFrame): not the
-figures, which depend on the machine, but that every row is there with numbers in it.
+times, which depend on the machine, but that every row is there with numbers in it, and that
+OpenCV's backbone computed what ours did on the frame (within the graph tests' 1e-3).
 
     check_table.py BENCH_OUTPUT --stages NAME ... [--opencv SPAN ...]   # dfgap-bench's stdout
     check_table.py REPORT.md --report                                    # report.py's section
@@ -43,6 +44,14 @@ def check_bench(text, stages, opencv):
             raise ValueError(f"stage row {r} is malformed")
     if sum(int(r[1]) for r in body[:-1]) != int(body[-1][1]):
         raise ValueError("the stages' steps do not add up to the frame's")
+    if "backbone" in opencv:
+        m = re.search(r"^OpenCV's backbone against ours on this frame, max \|a - b\| / max \|b\|: "
+                      r"stride4 (\S+) stride8 (\S+)$", text, re.M)
+        if not m:
+            raise ValueError("no agreement line for the backbone")
+        worst = max(float(m.group(1)), float(m.group(2)))
+        if not worst <= 1e-3:  # the parity bound the graph's tests use
+            raise ValueError(f"OpenCV's backbone and ours differ by {worst:.3g} (bound 1e-3): not the same computation")
     if opencv:
         body = rows(text, "| span | OpenCV DNN")
         if [r[0] for r in body] != list(opencv):

@@ -1,5 +1,8 @@
 #include "model/bench/opencv_peer.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace dfgap::bench {
 
 Result<OpencvNet> OpencvNet::load(const std::string& onnx_path, const FrameTensor& input) {
@@ -26,6 +29,23 @@ Status OpencvNet::run() {
     return Error{std::string("OpenCV DNN forward: ") + e.what()};
   }
   return Status::Ok();
+}
+
+std::optional<double> max_relative_error(const cv::Mat& a, const engine::Tensor& b) {
+  if (a.dims != 4 || b.shape.rank != 4 || a.type() != CV_32F || a.size[0] != 1 || b.shape[0] != 1 ||
+      a.size[1] != b.shape[3] || a.size[2] != b.shape[1] || a.size[3] != b.shape[2] || !a.isContinuous())
+    return std::nullopt;
+  const int64_t c = b.shape[3], hw = b.shape[1] * b.shape[2];
+  const float* x = a.ptr<float>();
+  const float* y = b.as<const float>();
+  double diff = 0, ref = 0;
+  for (int64_t ch = 0; ch < c; ++ch)
+    for (int64_t i = 0; i < hw; ++i) {
+      const double want = y[i * c + ch];
+      diff = std::max(diff, std::abs(static_cast<double>(x[ch * hw + i]) - want));
+      ref = std::max(ref, std::abs(want));
+    }
+  return ref > 0 ? diff / ref : diff;
 }
 
 }  // namespace dfgap::bench

@@ -1,6 +1,7 @@
 #pragma once
 // OpenCV DNN 4.6 as an in-process peer: an ONNX graph read once by cv::dnn, run on its own CPU
 // backend (cv::setNumThreads sets its threads), every output computed per forward.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,5 +26,9 @@ class OpencvNet {
   std::vector<std::string> output_names_;
   std::vector<cv::Mat> outputs_;
 };
+
+// max |a - b| / max |b| between an NCHW output of OpenCV and the engine's NHWC tensor of the same
+// map (b); none when the shapes differ. Shows that both sides of a ratio computed the same thing.
+std::optional<double> max_relative_error(const cv::Mat& nchw, const engine::Tensor& nhwc);
 
 }  // namespace dfgap::bench

@@ -9,7 +9,7 @@
 # npm, exports the ONNX graphs and the frame into build/bench/<config>/ (again only when the model
 # file is newer), runs every peer in turn (--rounds rounds of iterations / rounds frames each, 2
 # warm-up frames per round) and prints the tables (build/bench/report.md). --paper adds the
-# paper's sizes with random weights (build/bench/paper/paper-random.dfgap; about 10 more minutes
+# paper's sizes with random weights (build/bench/paper/paper-random.dfgap; about 5 more minutes
 # on 2 cores). --write-docs puts the tables into docs/performance.md.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
