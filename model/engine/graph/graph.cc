@@ -13,21 +13,6 @@ Status Graph::run() const {
   return Status::Ok();
 }
 
-Status Graph::run_profiled(std::span<int64_t> ns_per_step) const {
-  if (ns_per_step.size() != steps_.size())
-    return Error{"run_profiled: " + std::to_string(ns_per_step.size()) + " entries for " +
-                 std::to_string(steps_.size()) + " steps"};
-  const std::span<const Tensor> views(views_);
-  using Clock = std::chrono::steady_clock;
-  for (size_t i = 0; i < steps_.size(); ++i) {
-    const Clock::time_point start = Clock::now();
-    const Status s = steps_[i](views);
-    ns_per_step[i] = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
-    if (!s) return with_context(step_names_[i], s.error());
-  }
-  return Status::Ok();
-}
-
 TensorId GraphBuilder::input(std::string name, const Shape& shape) {
   const TensorId id = tensor(std::move(name), shape);
   tensors_.back().request.first_op = 0;
@@ -105,6 +90,21 @@ Result<Graph> GraphBuilder::build(size_t read_pad, size_t weight_bytes) {
   g.steps_ = std::move(steps_);
   g.weights_ = std::move(weights_);
   return g;
+}
+
+Status Graph::run_profiled(std::span<int64_t> ns_per_step) const {
+  if (ns_per_step.size() != steps_.size())
+    return Error{"run_profiled: " + std::to_string(ns_per_step.size()) + " entries for " +
+                 std::to_string(steps_.size()) + " steps"};
+  const std::span<const Tensor> views(views_);
+  using Clock = std::chrono::steady_clock;
+  for (size_t i = 0; i < steps_.size(); ++i) {
+    const Clock::time_point start = Clock::now();
+    const Status s = steps_[i](views);
+    ns_per_step[i] = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+    if (!s) return with_context(step_names_[i], s.error());
+  }
+  return Status::Ok();
 }
 
 }  // namespace dfgap::engine::graph
