@@ -33,7 +33,8 @@ def check_bench(text, stages, opencv):
     for key in ("dfgap-bench:", "frame:", "threads:", "iterations:", "arena:"):
         if not any(line.startswith(key) for line in text.splitlines()):
             raise ValueError(f"no '{key}' line")
-    if not re.search(r"arena: [0-9,]+ bytes \(lower bound [0-9,]+ bytes live at one step\); weights: [0-9,]+ bytes", text):
+    if not re.search(r"arena: [0-9,]+ bytes \(lower bound [0-9,]+ bytes live at one step\); pose arena: [0-9,]+ bytes; "
+                     r"weights: [0-9,]+ bytes", text):
         raise ValueError("the arena line is malformed")
     body = rows(text, "| stage | steps | median ms | share |")
     names = [r[0] for r in body]
@@ -66,7 +67,8 @@ def check_report(text):
     if not text.startswith("### "):
         raise ValueError("no section heading")
     stages = rows(text, "| engine stage |")
-    if not stages or stages[-2][0] != "whole frame" or not re.fullmatch(NUM, stages[-2][2]):
+    whole = [r for r in stages if r[0] == "whole frame"]
+    if len(whole) != 1 or not re.fullmatch(NUM, whole[0][2]):
         raise ValueError("no whole-frame row")
     spans = rows(text, "| span | covers | ours ms |")
     if [r[0] for r in spans] != ["backbone", "features", "proposals", "seg_full", "pose_vit", "pose_full"]:

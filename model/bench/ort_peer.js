@@ -64,10 +64,12 @@ function median(v) {
     for (const input of entry.inputs) feeds[input.name] = frame.tensors[INPUT_OF[input.name]];
     runs.push({span, graph, session, feeds, ms: []});
   }
+  let detections = null;
   for (let i = 0; i < a.warmup + a.iterations; ++i) {
     for (const r of runs) {
       const t0 = process.hrtime.bigint();
-      await r.session.run(r.feeds);
+      const out = await r.session.run(r.feeds);
+      if (r.span === 'seg_full') detections = out.boxes.dims[0];
       const ms = Number(process.hrtime.bigint() - t0) / 1e6;
       if (i >= a.warmup) r.ms.push(ms);
     }
@@ -80,7 +82,7 @@ function median(v) {
     samples[r.span] = r.ms;
   }
   fs.writeFileSync(a.json, JSON.stringify({peer: 'onnxruntime', version, threads: a.threads, iterations: a.iterations,
-                                           warmup: a.warmup, frame: frame.source, spans, samples}, null, 1) + '\n');
+                                           warmup: a.warmup, frame: frame.source, detections, spans, samples}, null, 1) + '\n');
 })().catch((e) => {
   console.error(`ort_peer.js: error: ${e.message}`);
   process.exit(1);

@@ -20,9 +20,11 @@ SPANS = {
                  "seg_backbone_opencv.onnx"),
     "features": ("backbone, MPM, fusion conv, pyramid P2-P5 (+ MPM outputs)", "seg_features.onnx"),
     "proposals": ("features, then the RPN to its 200 proposals (NMS included)", "none exported"),
-    "seg_full": ("the whole segmentation stage: features, RPN, box and mask heads", "seg_full.onnx"),
+    "seg_full": ("the whole segmentation stage: features, RPN, box and mask heads to the 28x28 mask probabilities "
+                 "(ours without pasting them at the view's size: stage part masks)", "seg_full.onnx"),
     "pose_vit": ("the ViT on one part's crop", "pose_vit.onnx"),
-    "pose_full": ("one part's whole pose network (ViT, keypoints, depth, encodings, R, t)", "pose_full.onnx"),
+    "pose_full": ("one part's whole pose network from its crop (ViT, keypoints, depth, encodings, R, t)",
+                  "pose_full.onnx"),
 }
 PEERS = (("pytorch", "PyTorch"), ("opencv", "OpenCV DNN"), ("onnxruntime", "ONNX Runtime"))
 BEGIN, END = "<!-- dfgap-bench:begin -->", "<!-- dfgap-bench:end -->"
@@ -76,8 +78,10 @@ def pool(results):
 def section(ours, peers):
     by_name = {"opencv": ours.get("opencv", {}).get("spans", {})}
     versions = {"opencv": ours.get("opencv", {}).get("version", "")}
+    by_det = {}
     for p in peers:
         by_name[p["peer"]] = p["spans"]
+        by_det[p["peer"]] = p.get("detections")
         versions[p["peer"]] = p["version"] + (f", {p['blas']}" if p.get("blas") else "")
         if p["threads"] != ours["threads"]:
             raise ValueError(f"{p['peer']} ran {p['threads']} threads, ours {ours['threads']}")
@@ -87,11 +91,19 @@ def section(ours, peers):
                  f"round{'s' if ours.get('rounds', 1) != 1 else ''}, the peers in turn, {ours['warmup']} warm-up "
                  f"frames each), medians. "
                  f"Peers: " + ", ".join(f"{label} {versions[k]}" for k, label in PEERS if k in by_name and by_name[k]) + ".")
+    counts = [f"ours {ours['detections']}"] if "detections" in ours else []
+    counts += [f"{label} {by_det[k]}" for k, label in PEERS if by_det.get(k) is not None]
+    if counts:
+        lines.append(f"Detections on the frame (seg_full): {', '.join(counts)}; the pose spans run one part's crop"
+                     + (f" (ours: 1 live part of {ours['pose_parts_planned']} planned)." if "pose_parts_planned" in ours
+                        else "."))
     lines += ["", "| engine stage | steps | median ms |", "|---|---:|---:|"]
     for s in ours["stages"]:
         lines.append(f"| {s['name']} | {s['steps']} | {_ms(s['ms'])} |")
     lines.append(f"| whole frame | {ours['steps']} | {_ms(ours['whole_ms'])} |")
-    lines.append(f"| arena / weights | | {ours['arena_bytes']:,} / {ours['weight_bytes']:,} bytes |")
+    lines.append(f"| segmentation arena / weights | | {ours['arena_bytes']:,} / {ours['weight_bytes']:,} bytes |")
+    if "pose_arena_bytes" in ours:
+        lines.append(f"| pose arena | | {ours['pose_arena_bytes']:,} bytes |")
     head = "| span | covers | ours ms |" + "".join(f" {label} ms | {label} / ours |" for _, label in PEERS)
     lines += ["", head, "|---|---|---:|" + "---:|---:|" * len(PEERS)]
     for span, (covers, graph) in SPANS.items():

@@ -13,8 +13,8 @@ $py model/bench/torch_peer.py frame --model "$model" --split tests/fixtures/tiny
    --graph seg_backbone_opencv --graph pose_vit > "$out/export.log" 2>&1) || { cat "$out/export.log"; exit 1; }
 "$bench" --model "$model" --frame "$out/frame" --onnx "$out/onnx" --iterations 1 --warmup 0 \
   --json "$out/ours.json" | tee "$out/bench.txt"
-$py model/bench/check_table.py "$out/bench.txt" --stages backbone MPM "fuse + pyramid" "RPN + heads" \
-  --opencv backbone pose_vit
+$py model/bench/check_table.py "$out/bench.txt" \
+  --stages backbone MPM "fuse + pyramid" "RPN + heads" "part masks" "pose ViT" "pose heads" --opencv backbone pose_vit
 $py model/bench/torch_peer.py time --model "$model" --frame "$out/frame" --iterations 1 --warmup 0 \
   --json "$out/torch.json"
 $py model/bench/report.py --ours "$out/ours.json" --peer "$out/torch.json" | tee "$out/report.md"

@@ -18,10 +18,13 @@ std::string stage_of(std::string_view name) {
   if (starts_with_module(name, "seg.mpm")) return "MPM";
   if (starts_with_module(name, "seg.fuse") || name.starts_with("seg.lateral") || name.starts_with("seg.down"))
     return "fuse + pyramid";
+  if (starts_with_module(name, "seg.det.paste_masks")) return "part masks";
   if (starts_with_module(name, "seg.rpn") || starts_with_module(name, "seg.det") ||
       starts_with_module(name, "seg.roi_heads"))
     return "RPN + heads";
-  if (starts_with_module(name, "pose")) return "pose";
+  if (starts_with_module(name, "pose.crop")) return "pose crop";
+  if (starts_with_module(name, "pose.vit")) return "pose ViT";
+  if (starts_with_module(name, "pose")) return "pose heads";
   const size_t second = name.find('.', dot + 1);
   return std::string(name.substr(0, second));
 }
@@ -48,6 +51,8 @@ std::vector<Stage> group_stages(std::span<const std::string> step_names) {
     }
     it->steps.push_back(i);
   }
+  std::stable_sort(stages.begin(), stages.end(),
+                   [](const Stage& a, const Stage& b) { return a.steps.back() < b.steps.back(); });
   return stages;
 }
 

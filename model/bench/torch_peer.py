@@ -43,7 +43,8 @@ def write_frame(model: str, split: str, out: str) -> None:
     os.makedirs(out, exist_ok=True)
     arrays = {"image": image.numpy(), "crop": crops[:1].astype(np.float32), "geometry": geoms[:1].astype(np.float32),
               "cls": np.asarray(classes[:1], np.int64)}
-    doc = {"source": f"{split} view 0 ({name}); crop of the first part from the {chosen.replace('_', ' ')}"}
+    doc = {"source": f"{split} view 0 ({name}); crop of the first part from the {chosen.replace('_', ' ')}",
+           "view": [int(view.rgb.shape[0]), int(view.rgb.shape[1])]}
     for key, a in arrays.items():
         fname = f"{key}.{'i64' if a.dtype == np.int64 else 'f32'}"
         np.ascontiguousarray(a).tofile(os.path.join(out, fname))
@@ -94,6 +95,7 @@ def time_spans(model: str, frame_dir: str, threads: int, iterations: int, warmup
         spans["pose_full"] = (onnx_export._PoseFull(pose), (x["crop"], x["geometry"], x["cls"]))
     ms = {k: [] for k in spans}
     with torch.no_grad():
+        detections = int(spans["seg_full"][0](x["image"])[0].shape[0])
         for i in range(warmup + iterations):
             for k, (module, args) in spans.items():
                 module.eval()
@@ -102,7 +104,7 @@ def time_spans(model: str, frame_dir: str, threads: int, iterations: int, warmup
                 if i >= warmup:
                     ms[k].append((time.perf_counter() - t0) * 1e3)
     return {"peer": "pytorch", "version": torch.__version__, "blas": _blas(), "threads": threads,
-            "iterations": iterations, "warmup": warmup, "frame": source,
+            "iterations": iterations, "warmup": warmup, "frame": source, "detections": detections,
             "spans": {k: float(np.median(v)) for k, v in ms.items()}, "samples": ms}
 
 
