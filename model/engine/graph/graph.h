@@ -31,10 +31,6 @@ class Graph {
  public:
   // Every step in order; the first failing step's error, prefixed by its name.
   Status run() const;
-  // The same, also writing each step's wall time (steady clock, nanoseconds) to ns_per_step[i]
-  // for the benchmark's per-stage figures, without allocating; ns_per_step must hold steps()
-  // entries. Steps after a failing one are not run and keep what the span held.
-  Status run_profiled(std::span<int64_t> ns_per_step) const;
   const Tensor& tensor(TensorId id) const { return views_[static_cast<size_t>(id)]; }
   const ArenaPlan& plan() const { return plan_; }
   const std::string& report() const { return report_; }
@@ -42,6 +38,10 @@ class Graph {
   // The steps' names in run order (a module's state_dict name, e.g. "seg.backbone.conv1.0", or the
   // operation's, e.g. "concat", for steps that belong to no module).
   std::span<const std::string> step_names() const { return step_names_; }
+  // run(), also writing each step's wall time (steady clock, nanoseconds) to ns_per_step[i] for
+  // the benchmark's per-stage figures, without allocating; ns_per_step must hold steps() entries.
+  // Steps after a failing one are not run and keep what the span held.
+  Status run_profiled(std::span<int64_t> ns_per_step) const;
 
  private:
   friend class GraphBuilder;
