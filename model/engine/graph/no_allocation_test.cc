@@ -50,17 +50,20 @@ void expect_no_allocation(const ops::xnn::ThreadPool* pool, const char* what) {
   bool ok = true;
   constexpr int kRuns = 3;
   const auto start = std::chrono::steady_clock::now();
+  std::vector<int64_t> ns_per_step(net->graph.steps());
   const long calls = allocations_in([&] {
     for (int i = 0; i < kRuns; ++i) {
       fill();
       ok = net->graph.run().ok() && ok;
     }
+    fill();
+    ok = net->graph.run_profiled(ns_per_step).ok() && ok;  // what the benchmark calls
   });
   const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
   EXPECT_TRUE(ok) << what;
   EXPECT_EQ(calls, 0) << what;
-  std::printf("%s: %d runs, %.0f ms per run (%zu steps, %d detections, %d part masks)\n", what, kRuns,
-              took.count() / kRuns, net->graph.steps(), detections, parts);
+  std::printf("%s: %d runs, %.0f ms per run (%zu steps, %d detections, %d part masks)\n", what, kRuns + 1,
+              took.count() / (kRuns + 1), net->graph.steps(), detections, parts);
 }
 
 TEST_F(GraphNoAllocation, RepeatedRunsAllocateNothing) { expect_no_allocation(nullptr, "reference"); }

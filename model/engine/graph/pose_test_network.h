@@ -2,6 +2,8 @@
 // For the pose stage's tests: the shipped model's pose stage built as a graph for max_parts
 // crops, with the weights it reads (which must outlive it), and the golden pose inputs written
 // into it.
+#include <string>
+
 #include "common/result.h"
 #include "model/engine/graph/pose.h"
 #include "model/engine/model_file.h"
@@ -18,8 +20,10 @@ struct PoseNetwork {
 };
 
 // Every output kept alive to the end of the graph; xnnpack: the ViT's patch embedding and every
-// linear of the stage on XNNPACK on that pool (null: all on the reference kernels).
-Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack = nullptr);
+// linear of the stage on XNNPACK on that pool (null: all on the reference kernels). model: the
+// shipped model when empty (the benchmark passes its paper-size one).
+Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack = nullptr,
+                               const std::string& model = {});
 
 // Copies the golden view-0 pose inputs (pose.view0.crop NCHW, geometry, cls) into the graph's
 // input views and sets the count; returns the number of parts.

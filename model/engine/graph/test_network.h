@@ -2,6 +2,7 @@
 // For the graph's tests: the shipped model's segmentation features built as a graph, with the
 // weights it reads (which must outlive it), the RPN on its pyramid and the RoI heads after it.
 #include <optional>
+#include <string>
 
 #include "common/result.h"
 #include "model/engine/graph/box_head.h"
@@ -31,9 +32,10 @@ struct HeadOptions {
 // size, where the pose stage's masks are pasted.
 Result<HeadOptions> golden_head_options(const ModelFile& golden);
 
-// model/weights/dfgap-edge.dfgap; the outputs kept alive to the end of the graph. xnnpack: run
-// the convolutions on XNNPACK on that pool (null: every step on the reference kernels).
+// model/weights/dfgap-edge.dfgap (or the model file at `model`: the benchmark's paper-size one);
+// the outputs kept alive to the end of the graph. xnnpack: run the convolutions on XNNPACK on
+// that pool (null: every step on the reference kernels).
 Result<SegmentationNetwork> build_segmentation(const ops::xnn::ThreadPool* xnnpack = nullptr,
-                                               const HeadOptions& heads = {});
+                                               const HeadOptions& heads = {}, const std::string& model = {});
 
 }  // namespace dfgap::engine::graph::testing
