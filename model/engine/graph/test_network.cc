@@ -21,8 +21,9 @@ Result<HeadOptions> golden_head_options(const ModelFile& golden) {
   return o;
 }
 
-Result<SegmentationNetwork> build_segmentation(const ops::xnn::ThreadPool* xnnpack, const HeadOptions& heads) {
-  Result<ModelFile> file = ModelFile::open(weights_path());
+Result<SegmentationNetwork> build_segmentation(const ops::xnn::ThreadPool* xnnpack, const HeadOptions& heads,
+                                               const std::string& model) {
+  Result<ModelFile> file = ModelFile::open(model.empty() ? weights_path() : model);
   if (!file) return file.error();
   const nlohmann::json seg = file->config()["seg"];
   std::vector<std::string_view> modules(std::begin(kSegmentationConvModules), std::end(kSegmentationConvModules));
