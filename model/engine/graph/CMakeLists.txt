@@ -1,6 +1,6 @@
 # The DFGAP graph assembled from the engine's pieces: weights by state_dict name, batch norms
 # folded at setup, one planned arena, the reference kernels per step.
-add_library(dfgap_engine_graph graph.cc layers.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc)
+add_library(dfgap_engine_graph graph.cc layers.cc int8_layer.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc)
 target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_engine_xnnpack dfgap_detect)
 
 # The golden tensors (4.6 MB for one view, too large to commit) are written at test time by the

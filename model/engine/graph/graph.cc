@@ -12,6 +12,15 @@ Status Graph::run() const {
   return Status::Ok();
 }
 
+Status Graph::run_observed(const std::function<Status(size_t step)>& after_step) const {
+  const std::span<const Tensor> views(views_);
+  for (size_t i = 0; i < steps_.size(); ++i) {
+    if (Status s = steps_[i](views); !s) return with_context(step_names_[i], s.error());
+    if (Status s = after_step(i); !s) return with_context(step_names_[i], s.error());
+  }
+  return Status::Ok();
+}
+
 TensorId GraphBuilder::input(std::string name, const Shape& shape) {
   const TensorId id = tensor(std::move(name), shape);
   tensors_.back().request.first_op = 0;
@@ -19,8 +28,12 @@ TensorId GraphBuilder::input(std::string name, const Shape& shape) {
 }
 
 TensorId GraphBuilder::tensor(std::string name, const Shape& shape, DType dtype) {
+  return tensor(std::move(name), shape, dtype, Quantization{});
+}
+
+TensorId GraphBuilder::tensor(std::string name, const Shape& shape, DType dtype, Quantization quant) {
   const int next = static_cast<int>(steps_.size());
-  Entry e{shape, dtype, BufferRequest{std::move(name), static_cast<size_t>(shape.elements()) * dtype_size(dtype), next, next}};
+  Entry e{shape, dtype, quant, BufferRequest{std::move(name), static_cast<size_t>(shape.elements()) * dtype_size(dtype), next, next}};
   tensors_.push_back(std::move(e));
   return static_cast<TensorId>(tensors_.size() - 1);
 }
@@ -74,6 +87,7 @@ Result<Graph> GraphBuilder::build(size_t read_pad, size_t weight_bytes) {
   for (size_t i = 0; i < tensors_.size(); ++i) {
     Result<Tensor> v = arena->view(i, tensors_[i].dtype, tensors_[i].shape);
     if (!v) return with_context("graph tensor " + tensors_[i].request.name, v.error());
+    v->quant = tensors_[i].quant;
     g.views_.push_back(*v);
   }
   for (size_t i = 0; i < steps_.size(); ++i) {

@@ -30,6 +30,10 @@ class Graph {
  public:
   // Every step in order; the first failing step's error, prefixed by its name.
   Status run() const;
+  // run(), calling after_step(i) once step i has run, while the tensors it read and wrote still
+  // hold their values (later steps reuse arena buffers): how calibration sees every layer's
+  // input and output. Offline tools only; it stops at the first error of a step or the callback.
+  Status run_observed(const std::function<Status(size_t step)>& after_step) const;
   const Tensor& tensor(TensorId id) const { return views_[static_cast<size_t>(id)]; }
   const ArenaPlan& plan() const { return plan_; }
   const std::string& report() const { return report_; }
@@ -52,6 +56,8 @@ class GraphBuilder {
   TensorId input(std::string name, const Shape& shape);
   // A tensor written by the next step added (float unless said otherwise).
   TensorId tensor(std::string name, const Shape& shape, DType dtype = DType::kF32);
+  // An int8 activation with its per-tensor quantization (set on the view at build).
+  TensorId tensor(std::string name, const Shape& shape, DType dtype, Quantization quant);
   // Appends a step reading `reads` and writing `writes` (each written tensor must have been made
   // by tensor() since the previous step, or be written in place by a step that also reads it).
   void step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Step run);
@@ -62,6 +68,8 @@ class GraphBuilder {
   void output(TensorId id);
   const Shape& shape(TensorId id) const { return tensors_[static_cast<size_t>(id)].shape; }
   const std::string& name(TensorId id) const { return tensors_[static_cast<size_t>(id)].request.name; }
+  // The index the next step added will have.
+  size_t step_count() const { return steps_.size(); }
   // Storage for weights made at setup (folded batch norms), owned by the graph once built.
   float* weights(size_t floats);
 
@@ -74,6 +82,7 @@ class GraphBuilder {
   struct Entry {
     Shape shape;
     DType dtype = DType::kF32;
+    Quantization quant;
     BufferRequest request;
     bool output = false;
   };

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "model/engine/batch_norm_fold.h"
+#include "model/engine/graph/int8_layer.h"
 #include "model/engine/ops/activation.h"
 #include "model/engine/ops/elementwise.h"
 #include "model/engine/ops/linear.h"
@@ -49,6 +50,8 @@ Result<Tensor> Layers::weight(const std::string& name) const {
 }
 
 Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, TensorId x, ops::Conv2dParams p) {
+  if (const TensorEntry* e = weights.file().find(conv + ".weight"); e != nullptr && e->dtype == DType::kI8)
+    return add_int8_conv(*this, conv, bn, x, p);
   Result<Tensor> w = weight(conv + ".weight");
   if (!w) return w.error();
   if (w->shape.rank != 4) return Error{conv + ".weight: not a convolution weight"};
@@ -86,6 +89,7 @@ Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, Te
   if (!out_shape) return with_context(conv, out_shape.error());
   const TensorId y = graph.tensor(conv, *out_shape);
   const bool biased = bias.data != nullptr;
+  if (quantizable != nullptr) quantizable->push_back({conv, bn, false, x, y, graph.step_count(), p, wt, bias});
   if (xnnpack != nullptr) {
     const ops::xnn::ThreadPool* pool = xnnpack;
     graph.step_at_build(conv, {x}, {y}, [=](std::span<const Tensor> v) -> Result<Step> {
@@ -104,13 +108,15 @@ Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, Te
   return y;
 }
 
-static Result<TensorId> add_linear(Layers& l, const std::string& fc, Tensor w, Tensor b, TensorId x) {
+static Result<TensorId> add_linear(Layers& l, const std::string& fc, const std::string& bn, Tensor w, Tensor b,
+                                   TensorId x) {
   Shape out = l.graph.shape(x);
   if (w.shape.rank != 2 || out[out.rank - 1] != w.shape[1])
     return Error{fc + ".weight: does not take " + std::to_string(out[out.rank - 1]) + " inputs"};
   if (!(b.shape == Shape{w.shape[0]})) return Error{fc + ".bias: expected " + std::to_string(w.shape[0]) + " values"};
   out[out.rank - 1] = w.shape[0];
   const TensorId y = l.graph.tensor(fc, out);
+  if (l.quantizable != nullptr) l.quantizable->push_back({fc, bn, true, x, y, l.graph.step_count(), {}, w, b});
   l.graph.step(fc, {x}, {y}, [=](std::span<const Tensor> v) {
     return ops::linear_ref(v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]);
   });
@@ -118,14 +124,18 @@ static Result<TensorId> add_linear(Layers& l, const std::string& fc, Tensor w, T
 }
 
 Result<TensorId> Layers::linear(const std::string& fc, TensorId x) {
+  if (const TensorEntry* e = weights.file().find(fc + ".weight"); e != nullptr && e->dtype == DType::kI8)
+    return add_int8_linear(*this, fc, "", x);
   Result<Tensor> w = weight(fc + ".weight");
   if (!w) return w.error();
   Result<Tensor> b = weight(fc + ".bias");
   if (!b) return b.error();
-  return add_linear(*this, fc, *w, *b, x);
+  return add_linear(*this, fc, "", *w, *b, x);
 }
 
 Result<TensorId> Layers::linear_after_bn(const std::string& fc, const std::string& bn, int first, TensorId x) {
+  if (const TensorEntry* e = weights.file().find(fc + ".weight"); e != nullptr && e->dtype == DType::kI8)
+    return add_int8_linear(*this, fc, bn, x);
   Result<Tensor> w = weight(fc + ".weight");
   if (!w) return w.error();
   Result<Tensor> b = weight(fc + ".bias");
@@ -156,7 +166,7 @@ Result<TensorId> Layers::linear_after_bn(const std::string& fc, const std::strin
     bf[o] = static_cast<float>(shift);
   }
   Tensor wt{DType::kF32, w->shape, wf, {}}, bt{DType::kF32, b->shape, bf, {}};
-  return add_linear(*this, fc, wt, bt, x);
+  return add_linear(*this, fc, bn, wt, bt, x);
 }
 
 Result<TensorId> Layers::layernorm(const std::string& norm, float eps, TensorId x) {

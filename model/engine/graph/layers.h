@@ -20,15 +20,33 @@ namespace dfgap::engine::graph {
 
 inline constexpr float kBatchNormEps = 1e-5f;  // nn.BatchNorm2d's default, which the model keeps
 
+// A float convolution or linear layer as the graph runs it (batch norm folded), for the
+// quantizer: which step computes it, what it reads and writes, and the weights it would quantize.
+struct QuantizableLayer {
+  std::string module;      // the nn.Conv2d / nn.Linear state_dict name, e.g. "seg.backbone.conv1.0"
+  std::string batch_norm;  // the folded nn.BatchNorm2d's name, or empty
+  bool linear = false;
+  TensorId input = -1, output = -1;
+  size_t step = 0;
+  ops::Conv2dParams params;  // convolutions
+  Tensor weights;  // f32, folded: OHWI (conv) or [out, in] (linear)
+  Tensor bias;     // f32 [out]; data null when the layer has neither bias nor batch norm
+};
+
 struct Layers {
   GraphBuilder& graph;
   const WeightBlock& weights;
   // When set, convolutions run as XNNPACK operators on this pool (created at build with the
   // arena addresses; weights packed then); otherwise on the reference kernel.
   const ops::xnn::ThreadPool* xnnpack = nullptr;
+  // When set, every float convolution and linear layer added is recorded here (the quantizer's
+  // calibration).
+  std::vector<QuantizableLayer>* quantizable = nullptr;
 
   // nn.Conv2d `conv` (bias if the file has one), then the nn.BatchNorm2d `bn` folded into it
-  // (none when empty); p.relu fuses the ReLU after both.
+  // (none when empty); p.relu fuses the ReLU after both. A conv the quantizer made int8 (an i8
+  // weight in the file: int8_layer.h) runs as int8 between float tensors; its batch norm was
+  // folded by the quantizer. Likewise for linear and linear_after_bn.
   Result<TensorId> conv(const std::string& conv, const std::string& bn, TensorId x, ops::Conv2dParams p);
   // nn.Linear over the channels.
   Result<TensorId> linear(const std::string& fc, TensorId x);

@@ -1,0 +1,38 @@
+#include "quantize/float_network.h"
+
+#include "model/engine/graph/rpn.h"
+#include "model/engine/graph/segmentation.h"
+#include "model/engine/ops/xnnpack/operator.h"
+
+namespace dfgap::quantize {
+
+Result<FloatNetwork> build_float_network(const std::string& model_path, const engine::ops::xnn::ThreadPool* pool) {
+  using namespace engine::graph;
+  Result<engine::ModelFile> file = engine::ModelFile::open(model_path);
+  if (!file) return file.error();
+  if (file->header().flags & engine::kFlagQuantized)
+    return Error{model_path + ": already quantized (the quantizer takes a float model)"};
+  if (!file->config().contains("seg")) return Error{model_path + ": no segmentation stage"};
+  const nlohmann::json seg = file->config()["seg"];
+  const std::vector<std::string> convs = conv_weight_names(*file, kSegmentationConvModules);
+  Result<engine::WeightBlock> w = engine::WeightBlock::load(std::move(*file), convs);
+  if (!w) return w.error();
+  FloatNetwork net;
+  net.weights = std::make_unique<engine::WeightBlock>(std::move(*w));
+  GraphBuilder b;
+  Layers l{b, *net.weights, pool, &net.layers};
+  Result<SegmentationFeatures> f = add_segmentation_features(l, seg);
+  if (!f) return f.error();
+  const TensorId levels[] = {f->p2, f->p3, f->p4, f->p5};
+  Result<RpnOutputs> rpn = add_rpn(l, seg, levels);
+  if (!rpn) return rpn.error();
+  for (TensorId id : {rpn->boxes, rpn->scores, rpn->count}) b.output(id);
+  Result<Graph> g = b.build(engine::ops::xnn::kReadPadBytes, net.weights->owned_bytes());
+  if (!g) return g.error();
+  net.graph = std::move(*g);
+  net.image = f->image;
+  net.image_size = static_cast<int>(b.shape(f->image)[1]);
+  return net;
+}
+
+}  // namespace dfgap::quantize

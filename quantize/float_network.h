@@ -1,0 +1,28 @@
+#pragma once
+// The float network the quantizer calibrates, built from the float model file with every
+// convolution and linear layer recorded (Layers::quantizable). Now: the segmentation stage from
+// the image to the RPN's proposals, the part of the graph the engine assembles so far.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/result.h"
+#include "model/engine/graph/graph.h"
+#include "model/engine/graph/layers.h"
+#include "model/engine/ops/xnnpack/thread_pool.h"
+#include "model/engine/weight_block.h"
+
+namespace dfgap::quantize {
+
+struct FloatNetwork {
+  std::unique_ptr<engine::WeightBlock> weights;  // read by the graph's steps: outlives it
+  engine::graph::Graph graph;
+  engine::graph::TensorId image = -1;
+  int image_size = 0;
+  std::vector<engine::graph::QuantizableLayer> layers;
+};
+
+// pool: the float graph's convolutions on XNNPACK (null: the reference kernels).
+Result<FloatNetwork> build_float_network(const std::string& model_path, const engine::ops::xnn::ThreadPool* pool);
+
+}  // namespace dfgap::quantize

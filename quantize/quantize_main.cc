@@ -1,0 +1,147 @@
+// dfgap-quantize: the float model file + calibration frames -> the int8 model file the engine
+// loads, with a report of every layer's decision (docs/quantization.md).
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.h"
+#include "model/engine/ops/xnnpack/thread_pool.h"
+#include "quantize/calibration_frames.h"
+#include "quantize/calibrator.h"
+#include "quantize/float_network.h"
+#include "quantize/int8_model.h"
+
+namespace {
+
+using namespace dfgap;
+using namespace dfgap::quantize;
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "dfgap-quantize: error: %s\n", message.c_str());
+  return 2;
+}
+
+// One line on stderr, redrawn in place on a terminal; one line per pass otherwise (logs).
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool quiet) : tty_(!quiet && isatty(STDERR_FILENO)), quiet_(quiet) {}
+  void show(const char* pass, size_t done, size_t total) {
+    if (quiet_) return;
+    if (!tty_) {
+      if (done == total) std::fprintf(stderr, "%s: %zu frames\n", pass, total);
+      return;
+    }
+    const int width = 30, filled = static_cast<int>(width * done / std::max<size_t>(total, 1));
+    std::fprintf(stderr, "\r%-22s [%s%s] %zu/%zu", pass, std::string(static_cast<size_t>(filled), '#').c_str(),
+                 std::string(static_cast<size_t>(width - filled), ' ').c_str(), done, total);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool tty_, quiet_;
+};
+
+nlohmann::json sqnr(double db) { return std::isfinite(db) ? nlohmann::json(std::round(db * 100) / 100) : nlohmann::json(db > 0 ? "inf" : "-inf"); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Quantize a DFGAP float model to int8 with calibration frames (docs/quantization.md)."};
+  std::string model, calibration, out, report, name, method_name = "mse";
+  size_t frames = 32, sqnr_frames = 8;
+  double percentile = 99.99, min_sqnr = 20.0;
+  int bins = 2048, threads = 2;
+  bool quiet = false;
+  app.add_option("--model", model, "The float model file")->required();
+  app.add_option("--calibration", calibration,
+                 "Calibration frames: a dataset split, a recording, a segment file or a directory of images")
+      ->required();
+  app.add_option("--out", out, "The int8 model file to write")->required();
+  app.add_option("--report", report, "Also write the per-layer report as JSON here");
+  app.add_option("--name", name, "meta.name of the int8 model (default: the float model's name + '-int8')");
+  app.add_option("--frames", frames, "Calibration frames used for the activation ranges")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--sqnr-frames", sqnr_frames, "Of those, frames used for the per-layer SQNR")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--method", method_name, "Activation range: minmax, percentile or mse")->capture_default_str();
+  app.add_option("--percentile", percentile, "percentile: the share of values kept on each side")->check(CLI::Range(50.0, 100.0))->capture_default_str();
+  app.add_option("--bins", bins, "Histogram bins per tensor")->check(CLI::Range(16, 1 << 20))->capture_default_str();
+  app.add_option("--min-sqnr-db", min_sqnr, "Layers whose int8 SQNR is below this stay float")->capture_default_str();
+  app.add_option("--threads", threads, "Threads of the float graph's XNNPACK pool")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_flag("--quiet", quiet, "No progress bar");
+  CLI11_PARSE(app, argc, argv);
+
+  Result<CalibrationMethod> method = parse_calibration_method(method_name);
+  if (!method) return fail(method.error().message);
+  const CalibrationOptions options{*method, percentile, bins};
+
+  Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(static_cast<size_t>(threads));
+  if (!pool) return fail(pool.error().message);
+  Result<FloatNetwork> net = build_float_network(model, &*pool);
+  if (!net) return fail(net.error().message);
+  Result<std::vector<std::vector<float>>> images = load_calibration_frames(calibration, net->image_size, frames);
+  if (!images) return fail(images.error().message);
+  const size_t n = images->size(), n_sqnr = std::min(sqnr_frames, n);
+
+  Calibrator cal(net->graph, net->image, net->layers, options);
+  ProgressBar bar(quiet);
+  for (size_t i = 0; i < n; ++i) {
+    if (Status s = cal.observe_ranges((*images)[i]); !s) return fail("calibration frame " + std::to_string(i) + ": " + s.error().message);
+    bar.show("pass 1/3 ranges", i + 1, n);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (Status s = cal.observe_histograms((*images)[i]); !s) return fail("calibration frame " + std::to_string(i) + ": " + s.error().message);
+    bar.show("pass 2/3 histograms", i + 1, n);
+  }
+  cal.choose();
+  for (size_t i = 0; i < n_sqnr; ++i) {
+    if (Status s = cal.measure_sqnr((*images)[i]); !s) return fail("calibration frame " + std::to_string(i) + ": " + s.error().message);
+    bar.show("pass 3/3 layer SQNR", i + 1, n_sqnr);
+  }
+  const std::vector<LayerDecision>& decisions = cal.decide(min_sqnr);
+
+  Result<engine::ModelFile> float_file = engine::ModelFile::open(model);
+  if (!float_file) return fail(float_file.error().message);
+  if (name.empty()) name = float_file->meta().value("name", "dfgap") + "-int8";
+  const nlohmann::json calibration_json = {
+      {"method", calibration_method_name(*method)}, {"frames", n}, {"sqnr_frames", n_sqnr}, {"bins", bins},
+      {"percentile", percentile}, {"min_sqnr_db", min_sqnr},
+      {"source", std::filesystem::path(calibration).filename().string()}};
+  Result<std::string> bytes = make_int8_model(*float_file, decisions, calibration_json, name);
+  if (!bytes) return fail(bytes.error().message);
+  if (Status s = write_file_atomically(out, *bytes); !s) {
+    std::fprintf(stderr, "dfgap-quantize: error: %s\n", s.error().message.c_str());
+    return 1;
+  }
+
+  size_t int8_layers = 0;
+  nlohmann::json rows = nlohmann::json::array();
+  for (const LayerDecision& d : decisions) {
+    int8_layers += d.int8;
+    rows.push_back({{"layer", d.layer.module}, {"kind", d.layer.linear ? "linear" : "conv"}, {"int8", d.int8},
+                    {"sqnr_db", sqnr(d.sqnr_db)}, {"reason", d.reason},
+                    {"input", {{"scale", d.input.scale}, {"zero_point", d.input.zero_point}}},
+                    {"output", {{"scale", d.output.scale}, {"zero_point", d.output.zero_point}}},
+                    {"zero_range_channels", d.weights.zero_range_channels}, {"saturated_bias", d.weights.saturated_bias}});
+  }
+  const nlohmann::json summary = {{"float_model", model}, {"float_bytes", float_file->file_size()},
+                                  {"int8_model", out}, {"int8_bytes", bytes->size()},
+                                  {"calibration", calibration_json}, {"layers", rows}};
+  if (!report.empty())
+    if (Status s = write_file_atomically(report, summary.dump(2) + "\n"); !s) {
+      std::fprintf(stderr, "dfgap-quantize: error: %s\n", s.error().message.c_str());
+      return 1;
+    }
+  std::printf("%s: %zu of %zu layers int8 (%s, %zu calibration frames, SQNR threshold %.1f dB)\n", out.c_str(),
+              int8_layers, decisions.size(), calibration_method_name(*method), n, min_sqnr);
+  std::printf("size: %zu bytes, %.1f %% of the float file's %zu\n", bytes->size(),
+              100.0 * static_cast<double>(bytes->size()) / static_cast<double>(float_file->file_size()), float_file->file_size());
+  for (const LayerDecision& d : decisions)
+    if (!d.int8) std::printf("float: %s: %s\n", d.layer.module.c_str(), d.reason.c_str());
+  return 0;
+}
