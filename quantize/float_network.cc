@@ -6,11 +6,12 @@
 
 namespace dfgap::quantize {
 
-Result<FloatNetwork> build_float_network(const std::string& model_path, const engine::ops::xnn::ThreadPool* pool) {
+Result<FloatNetwork> build_float_network(const std::string& model_path, const engine::ops::xnn::ThreadPool* pool,
+                                         bool accept_int8) {
   using namespace engine::graph;
   Result<engine::ModelFile> file = engine::ModelFile::open(model_path);
   if (!file) return file.error();
-  if (file->header().flags & engine::kFlagQuantized)
+  if (!accept_int8 && (file->header().flags & engine::kFlagQuantized))
     return Error{model_path + ": already quantized (the quantizer takes a float model)"};
   if (!file->config().contains("seg")) return Error{model_path + ": no segmentation stage"};
   const nlohmann::json seg = file->config()["seg"];
@@ -26,11 +27,15 @@ Result<FloatNetwork> build_float_network(const std::string& model_path, const en
   const TensorId levels[] = {f->p2, f->p3, f->p4, f->p5};
   Result<RpnOutputs> rpn = add_rpn(l, seg, levels);
   if (!rpn) return rpn.error();
-  for (TensorId id : {rpn->boxes, rpn->scores, rpn->count}) b.output(id);
+  for (TensorId id : {rpn->boxes, rpn->scores, rpn->count, f->p2, f->p3, f->p4, f->p5}) b.output(id);
+  if (f->has_mixture)
+    for (TensorId id : {f->mixture.mu, f->mixture.sigma, f->mixture.rho, f->mixture.map}) b.output(id);
   Result<Graph> g = b.build(engine::ops::xnn::kReadPadBytes, net.weights->owned_bytes());
   if (!g) return g.error();
   net.graph = std::move(*g);
   net.image = f->image;
+  net.features = *f;
+  net.rpn = *rpn;
   net.image_size = static_cast<int>(b.shape(f->image)[1]);
   return net;
 }

@@ -9,6 +9,8 @@
 #include "common/result.h"
 #include "model/engine/graph/graph.h"
 #include "model/engine/graph/layers.h"
+#include "model/engine/graph/rpn.h"
+#include "model/engine/graph/segmentation.h"
 #include "model/engine/ops/xnnpack/thread_pool.h"
 #include "model/engine/weight_block.h"
 
@@ -19,10 +21,14 @@ struct FloatNetwork {
   engine::graph::Graph graph;
   engine::graph::TensorId image = -1;
   int image_size = 0;
+  engine::graph::SegmentationFeatures features;  // kept alive to the end of the graph
+  engine::graph::RpnOutputs rpn;
   std::vector<engine::graph::QuantizableLayer> layers;
 };
 
-// pool: the float graph's convolutions on XNNPACK (null: the reference kernels).
-Result<FloatNetwork> build_float_network(const std::string& model_path, const engine::ops::xnn::ThreadPool* pool);
+// pool: the float graph's convolutions on XNNPACK (null: the reference kernels). A quantized
+// file is refused unless accept_int8 (the tests compare the int8 graph with the float one).
+Result<FloatNetwork> build_float_network(const std::string& model_path, const engine::ops::xnn::ThreadPool* pool,
+                                         bool accept_int8 = false);
 
 }  // namespace dfgap::quantize
