@@ -1,5 +1,6 @@
 #include "quantize/calibrator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -11,6 +12,15 @@ namespace {
 
 std::span<const float> floats(const engine::Tensor& t) {
   return {t.as<const float>(), static_cast<size_t>(t.shape.elements())};
+}
+
+// The live part of a batch view: its first `rows` rows (a linear's input flattened per row, as
+// the graph's live-row layers read it).
+engine::Tensor live(const engine::Tensor& t, int64_t rows, int64_t per_row) {
+  engine::Tensor v = t;
+  const int64_t total = t.shape.elements();
+  v.shape = engine::Shape{rows, per_row > 0 ? per_row : (t.shape[0] > 0 ? total / t.shape[0] : 0)};
+  return v;
 }
 
 }  // namespace
@@ -78,8 +88,19 @@ Status Calibrator::measure_sqnr(std::span<const float> image) { return run(Pass:
 Status Calibrator::observe(Pass pass, const Site& site) {
   Layer& l = layers_[site.layer];
   const LayerDecision& d = decisions_[site.layer];
-  const engine::Tensor& x = graph_.tensor(site.call.input);
-  const engine::Tensor& y = graph_.tensor(site.call.output);
+  engine::Tensor x = graph_.tensor(site.call.input);
+  engine::Tensor y = graph_.tensor(site.call.output);
+  const int64_t in_width = site.call.linear ? d.layer.weights.shape[1] : 0;
+  if (site.call.linear) {  // over the last dim (or each row flattened, for the heads' layers)
+    x = live(x, x.shape.elements() / in_width, in_width);
+    y = live(y, y.shape.elements() / d.layer.weights.shape[0], d.layer.weights.shape[0]);
+  }
+  if (site.call.live_rows >= 0) {
+    const int64_t rows = std::clamp<int64_t>(*graph_.tensor(site.call.live_rows).as<const int32_t>(), 0, x.shape[0]);
+    if (rows == 0) return Status::Ok();  // nothing live this frame
+    x.shape[0] = rows;
+    y.shape[0] = rows;
+  }
   switch (pass) {
     case Pass::kRange:
       if (Status s = l.input.observe_range(floats(x)); !s) return with_context("input", s.error());
@@ -122,6 +143,11 @@ const std::vector<LayerDecision>& Calibrator::decide(double min_sqnr_db) {
     d.sqnr_db = l.noise == 0.0 ? (l.signal == 0.0 ? 0.0 : INFINITY) : 10.0 * std::log10(l.signal / l.noise);
     if (!d.quantizable) {
       d.int8 = false;
+      continue;
+    }
+    if (l.input.count() == 0) {
+      d.int8 = false;
+      d.reason = "not reached by the calibration frames (no live rows: nothing detected)";
       continue;
     }
     if (l.signal == 0.0) {

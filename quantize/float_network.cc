@@ -1,5 +1,7 @@
 #include "quantize/float_network.h"
 
+#include "model/engine/graph/box_head.h"
+#include "model/engine/graph/mask_head.h"
 #include "model/engine/graph/rpn.h"
 #include "model/engine/graph/segmentation.h"
 #include "model/engine/ops/xnnpack/operator.h"
@@ -15,7 +17,9 @@ Result<FloatNetwork> build_float_network(const std::string& model_path, const en
     return Error{model_path + ": already quantized (the quantizer takes a float model)"};
   if (!file->config().contains("seg")) return Error{model_path + ": no segmentation stage"};
   const nlohmann::json seg = file->config()["seg"];
-  const std::vector<std::string> convs = conv_weight_names(*file, kSegmentationConvModules);
+  std::vector<std::string_view> modules(std::begin(kSegmentationConvModules), std::end(kSegmentationConvModules));
+  modules.insert(modules.end(), std::begin(kDetectionConvModules), std::end(kDetectionConvModules));
+  const std::vector<std::string> convs = conv_weight_names(*file, modules);
   Result<engine::WeightBlock> w = engine::WeightBlock::load(std::move(*file), convs);
   if (!w) return w.error();
   FloatNetwork net;
@@ -27,7 +31,15 @@ Result<FloatNetwork> build_float_network(const std::string& model_path, const en
   const TensorId levels[] = {f->p2, f->p3, f->p4, f->p5};
   Result<RpnOutputs> rpn = add_rpn(l, seg, levels);
   if (!rpn) return rpn.error();
-  for (TensorId id : {rpn->boxes, rpn->scores, rpn->count, f->p2, f->p3, f->p4, f->p5}) b.output(id);
+  // The RoI heads read P2..P4 (seg_net.py's box and mask pooling).
+  const TensorId pooled[] = {f->p2, f->p3, f->p4};
+  Result<Detections> det = add_box_head(l, seg, pooled, *rpn, std::nullopt);
+  if (!det) return det.error();
+  Result<TensorId> masks = add_mask_head(l, seg, pooled, *det);
+  if (!masks) return masks.error();
+  for (TensorId id : {rpn->boxes, rpn->scores, rpn->count, f->p2, f->p3, f->p4, f->p5, det->boxes, det->scores,
+                      det->labels, det->count, *masks})
+    b.output(id);
   if (f->has_mixture)
     for (TensorId id : {f->mixture.mu, f->mixture.sigma, f->mixture.rho, f->mixture.map}) b.output(id);
   Result<Graph> g = b.build(engine::ops::xnn::kReadPadBytes, net.weights->owned_bytes());
@@ -36,6 +48,8 @@ Result<FloatNetwork> build_float_network(const std::string& model_path, const en
   net.image = f->image;
   net.features = *f;
   net.rpn = *rpn;
+  net.detections = *det;
+  net.mask_probs = *masks;
   net.image_size = static_cast<int>(b.shape(f->image)[1]);
   return net;
 }

@@ -1,13 +1,14 @@
 #pragma once
 // The float network the quantizer calibrates, built from the float model file with every
-// convolution and linear layer recorded (Layers::quantizable). Now: the segmentation stage from
-// the image to the RPN's proposals, the part of the graph the engine assembles so far.
+// convolution and linear layer recorded (Layers::quantizable): the segmentation stage from the
+// image to the RoI heads' detections and mask probabilities.
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "common/result.h"
 #include "model/engine/graph/graph.h"
+#include "model/engine/graph/box_head.h"
 #include "model/engine/graph/layers.h"
 #include "model/engine/graph/rpn.h"
 #include "model/engine/graph/segmentation.h"
@@ -23,6 +24,8 @@ struct FloatNetwork {
   int image_size = 0;
   engine::graph::SegmentationFeatures features;  // kept alive to the end of the graph
   engine::graph::RpnOutputs rpn;
+  engine::graph::Detections detections;
+  engine::graph::TensorId mask_probs = -1;
   std::vector<engine::graph::QuantizableLayer> layers;
 };
 

@@ -58,8 +58,14 @@ Result<std::string> make_int8_model(const engine::ModelFile& float_model, std::s
     TensorToWrite w{m + ".weight", DType::kI8, ws, {}, true, 0, d.weights.weight_scales,
                     std::vector<int32_t>(d.weights.weight_scales.size(), 0)};
     if (d.layer.linear) {
+      // back to the file's column order where the graph reordered them (fc6)
+      const std::vector<int32_t>& cols = d.layer.columns_from_file;
+      const int64_t in = ws[1];
       w.bytes.resize(d.weights.weights.size());
-      std::memcpy(w.bytes.data(), d.weights.weights.data(), w.bytes.size());
+      for (int64_t o = 0; o < ws[0]; ++o)
+        for (int64_t j = 0; j < in; ++j)
+          w.bytes[static_cast<size_t>(o * in + (cols.empty() ? j : cols[static_cast<size_t>(j)]))] =
+              static_cast<std::byte>(d.weights.weights[static_cast<size_t>(o * in + j)]);
     } else {
       w.shape = engine::Shape{ws[0], ws[3], ws[1], ws[2]};
       w.bytes = ohwi_to_oihw(d.weights.weights, ws);

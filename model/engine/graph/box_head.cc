@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstring>
 
 #include "model/engine/detect/proposals.h"
 #include "model/engine/graph/live_rows.h"
@@ -12,18 +13,6 @@ namespace {
 
 constexpr int kBoxPooled = 7;               // seg_net.py's box_pool output_size
 constexpr double kBoxNmsThreshold = 0.5;    // seg_net.py's RoIHeads nms_thresh
-
-struct Dense {
-  Tensor weight, bias;
-};
-
-Result<Dense> dense(const Layers& l, const std::string& name) {
-  Result<Tensor> w = l.weight(name + ".weight");
-  if (!w) return w.error();
-  Result<Tensor> b = l.weight(name + ".bias");
-  if (!b) return b.error();
-  return Dense{*w, *b};
-}
 
 Result<int> positive_int(const nlohmann::json& seg, const char* key) {
   if (!seg.contains(key) || !seg[key].is_number_integer() || seg[key].get<int64_t>() <= 0)
@@ -50,34 +39,39 @@ Result<Detections> add_box_head(Layers& l, const nlohmann::json& seg, std::span<
   const Shape rs = l.graph.shape(*rois);
   const int64_t rows = rs[0], channels = rs[3], per_roi = kBoxPooled * kBoxPooled * channels;
 
-  Result<Dense> fc6 = dense(l, m + "box_head.fc6");
+  Result<DenseWeights> fc6 = dense_weights(l, m + "box_head.fc6", 2);
   if (!fc6) return fc6.error();
-  if (fc6->weight.shape.rank != 2 || fc6->weight.shape[1] != per_roi)
+  if (fc6->weight.shape[1] != per_roi)
     return Error{m + "box_head.fc6.weight: needs " + std::to_string(per_roi) + " inputs (" + std::to_string(channels) +
                  " x 7 x 7)"};
   // TwoMLPHead flattens each RoI as (C, 7, 7); RoIAlign here writes (7, 7, C): the columns are
-  // reordered once, so the step reads the NHWC RoI as it is.
+  // reordered once, so the step reads the NHWC RoI as it is (an int8 weight the same way: its
+  // scales are per row, which the reordering keeps).
   const int64_t hidden = fc6->weight.shape[0];
-  float* w6 = l.graph.weights(static_cast<size_t>(hidden * per_roi));
-  const auto* src = fc6->weight.as<const float>();
+  const size_t elem = dtype_size(fc6->weight.dtype);
+  auto* w6 = reinterpret_cast<std::byte*>(l.graph.weights((static_cast<size_t>(hidden * per_roi) * elem + 3) / 4));
+  const auto* src = fc6->weight.as<const std::byte>();
+  fc6->columns_from_file.resize(static_cast<size_t>(per_roi));
+  for (int64_t c = 0; c < channels; ++c)
+    for (int64_t p = 0; p < kBoxPooled * kBoxPooled; ++p)
+      fc6->columns_from_file[static_cast<size_t>(p * channels + c)] = static_cast<int32_t>(c * kBoxPooled * kBoxPooled + p);
   for (int64_t o = 0; o < hidden; ++o)
-    for (int64_t c = 0; c < channels; ++c)
-      for (int64_t p = 0; p < kBoxPooled * kBoxPooled; ++p)
-        w6[o * per_roi + p * channels + c] = src[o * per_roi + c * kBoxPooled * kBoxPooled + p];
+    for (int64_t j = 0; j < per_roi; ++j)
+      std::memcpy(w6 + (o * per_roi + j) * elem, src + (o * per_roi + fc6->columns_from_file[static_cast<size_t>(j)]) * elem, elem);
   fc6->weight.data = w6;
-  Result<TensorId> h6 = live_rows_linear(l, "seg.det.fc6", fc6->weight, fc6->bias, *rois, rpn.count, true);
+  Result<TensorId> h6 = live_rows_linear(l, "seg.det.fc6", *fc6, *rois, rpn.count, true);
   if (!h6) return h6.error();
-  Result<Dense> fc7 = dense(l, m + "box_head.fc7");
+  Result<DenseWeights> fc7 = dense_weights(l, m + "box_head.fc7", 2);
   if (!fc7) return fc7.error();
-  Result<TensorId> h7 = live_rows_linear(l, "seg.det.fc7", fc7->weight, fc7->bias, *h6, rpn.count, true);
+  Result<TensorId> h7 = live_rows_linear(l, "seg.det.fc7", *fc7, *h6, rpn.count, true);
   if (!h7) return h7.error();
-  Result<Dense> cls = dense(l, m + "box_predictor.cls_score");
+  Result<DenseWeights> cls = dense_weights(l, m + "box_predictor.cls_score", 2);
   if (!cls) return cls.error();
-  Result<TensorId> logits = live_rows_linear(l, "seg.det.cls_score", cls->weight, cls->bias, *h7, rpn.count, false);
+  Result<TensorId> logits = live_rows_linear(l, "seg.det.cls_score", *cls, *h7, rpn.count, false);
   if (!logits) return logits.error();
-  Result<Dense> reg = dense(l, m + "box_predictor.bbox_pred");
+  Result<DenseWeights> reg = dense_weights(l, m + "box_predictor.bbox_pred", 2);
   if (!reg) return reg.error();
-  Result<TensorId> deltas = live_rows_linear(l, "seg.det.bbox_pred", reg->weight, reg->bias, *h7, rpn.count, false);
+  Result<TensorId> deltas = live_rows_linear(l, "seg.det.bbox_pred", *reg, *h7, rpn.count, false);
   if (!deltas) return deltas.error();
   const int64_t classes = l.graph.shape(*logits)[1];
   if (classes < 2 || l.graph.shape(*deltas)[1] != 4 * classes)

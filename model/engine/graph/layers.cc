@@ -89,7 +89,7 @@ Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, Te
   if (!out_shape) return with_context(conv, out_shape.error());
   const TensorId y = graph.tensor(conv, *out_shape);
   const bool biased = bias.data != nullptr;
-  if (quantizable != nullptr) quantizable->push_back({conv, bn, false, x, y, graph.step_count(), p, wt, bias});
+  if (quantizable != nullptr) quantizable->push_back({conv, bn, false, x, y, graph.step_count(), p, wt, bias, -1, {}});
   if (xnnpack != nullptr) {
     const ops::xnn::ThreadPool* pool = xnnpack;
     graph.step_at_build(conv, {x}, {y}, [=](std::span<const Tensor> v) -> Result<Step> {
@@ -116,7 +116,7 @@ static Result<TensorId> add_linear(Layers& l, const std::string& fc, const std::
   if (!(b.shape == Shape{w.shape[0]})) return Error{fc + ".bias: expected " + std::to_string(w.shape[0]) + " values"};
   out[out.rank - 1] = w.shape[0];
   const TensorId y = l.graph.tensor(fc, out);
-  if (l.quantizable != nullptr) l.quantizable->push_back({fc, bn, true, x, y, l.graph.step_count(), {}, w, b});
+  if (l.quantizable != nullptr) l.quantizable->push_back({fc, bn, true, x, y, l.graph.step_count(), {}, w, b, -1, {}});
   l.graph.step(fc, {x}, {y}, [=](std::span<const Tensor> v) {
     return ops::linear_ref(v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]);
   });

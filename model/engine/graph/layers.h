@@ -31,6 +31,11 @@ struct QuantizableLayer {
   ops::Conv2dParams params;  // convolutions
   Tensor weights;  // f32, folded: OHWI (conv) or [out, in] (linear)
   Tensor bias;     // f32 [out]; data null when the layer has neither bias nor batch norm
+  // A batch sized for the worst case: only the first rows counted here ([1] int32) are live.
+  TensorId live_rows = -1;
+  // Where the graph reordered a linear's input columns at setup (fc6 reads NHWC RoIs): graph
+  // column j is the file's column columns_from_file[j]. Empty: the file's order.
+  std::vector<int32_t> columns_from_file;
 };
 
 struct Layers {

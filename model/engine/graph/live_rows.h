@@ -12,18 +12,32 @@
 
 namespace dfgap::engine::graph {
 
+// The heads' dense layers as the file has them: f32 weight and bias, or the quantizer's int8
+// weight (per output channel) and i32 bias (graph/int8_layer.h), with module the state_dict
+// name where int8.layers.<module> holds the activation quantization. A float layer is recorded
+// in Layers::quantizable under that name (columns_from_file: see QuantizableLayer).
+struct DenseWeights {
+  std::string module;
+  Tensor weight, bias;
+  std::vector<int32_t> columns_from_file;
+};
+
+// The module's ".weight" and ".bias" in either form. Error: missing, or a shape other than rank.
+Result<DenseWeights> dense_weights(const Layers& l, const std::string& module, int rank);
+
 // nn.Linear (weight [out, in], bias [out]) over x [rows, ...], each row flattened to its `in`
 // values -> [rows, out]: on the reference kernel over the first count rows only, or with
-// l.xnnpack on XNNPACK over the whole batch, as live_rows_conv.
-Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const Tensor& weight, const Tensor& bias,
-                                  TensorId x, TensorId count, bool relu);
+// l.xnnpack on XNNPACK over the whole batch, as live_rows_conv. An int8 layer quantizes its
+// input, runs the int8 kernel and dequantizes, over the same rows.
+Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const DenseWeights& w, TensorId x, TensorId count,
+                                  bool relu);
 
 // nn.Conv2d (weight OHWI, bias [out]) over x [rows, H, W, C]. Reference kernels: the first
 // count rows only. With l.xnnpack the operator is set up once for the whole batch (XNNPACK
 // fixes the batch at setup), so it costs the worst case every frame; the RoIAlign steps zero
 // the rows past the count, so those rows hold finite values.
-Result<TensorId> live_rows_conv(Layers& l, const std::string& name, const Tensor& weight, const Tensor& bias,
-                                TensorId x, TensorId count, ops::Conv2dParams p);
+Result<TensorId> live_rows_conv(Layers& l, const std::string& name, const DenseWeights& w, TensorId x, TensorId count,
+                                ops::Conv2dParams p);
 
 // The live count read from an int32 [1] tensor, clamped to [0, rows].
 int64_t live_rows(const Tensor& count, int64_t rows);

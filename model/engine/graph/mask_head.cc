@@ -37,12 +37,9 @@ Result<TensorId> add_mask_head(Layers& l, const nlohmann::json& seg, std::span<c
   int layers = 0;
   for (; l.weights.file().find(m + "mask_head." + std::to_string(layers) + ".0.weight") != nullptr; ++layers) {
     const std::string conv = m + "mask_head." + std::to_string(layers) + ".0";
-    Result<Tensor> w = l.weight(conv + ".weight");
+    Result<DenseWeights> w = dense_weights(l, conv, 4);
     if (!w) return w.error();
-    if (w->shape.rank != 4) return Error{conv + ".weight: not a convolution weight"};
-    Result<Tensor> b = bias_of(l, conv, w->shape[0]);
-    if (!b) return b.error();
-    x = live_rows_conv(l, "seg.det.mask_head." + std::to_string(layers), *w, *b, *x, det.count, conv3);
+    x = live_rows_conv(l, "seg.det.mask_head." + std::to_string(layers), *w, *x, det.count, conv3);
     if (!x) return x.error();
   }
   if (layers == 0) return Error{m + "mask_head: no layers (" + m + "mask_head.0.0.weight)"};
@@ -91,12 +88,9 @@ Result<TensorId> add_mask_head(Layers& l, const nlohmann::json& seg, std::span<c
   });
 
   const std::string fcn = m + "mask_predictor.mask_fcn_logits";
-  Result<Tensor> wl = l.weight(fcn + ".weight");
+  Result<DenseWeights> wl = dense_weights(l, fcn, 4);
   if (!wl) return wl.error();
-  if (wl->shape.rank != 4) return Error{fcn + ".weight: not a convolution weight"};
-  Result<Tensor> bl = bias_of(l, fcn, wl->shape[0]);
-  if (!bl) return bl.error();
-  Result<TensorId> logits = live_rows_conv(l, "seg.det.mask_fcn_logits", *wl, *bl, upsampled, count, {});
+  Result<TensorId> logits = live_rows_conv(l, "seg.det.mask_fcn_logits", *wl, upsampled, count, {});
   if (!logits) return logits.error();
 
   const Shape ls = l.graph.shape(*logits);
