@@ -124,12 +124,24 @@ int main(int argc, char** argv) {
   for (const LayerDecision& d : decisions) {
     int8_layers += d.int8;
     rows.push_back({{"layer", d.layer.module}, {"kind", d.layer.linear ? "linear" : "conv"}, {"int8", d.int8},
+                    {"weights", d.layer.weights.shape.elements()},
                     {"sqnr_db", sqnr(d.sqnr_db)}, {"reason", d.reason},
                     {"input", {{"scale", d.input.scale}, {"zero_point", d.input.zero_point}}},
                     {"output", {{"scale", d.output.scale}, {"zero_point", d.output.zero_point}}},
                     {"zero_range_channels", d.weights.zero_range_channels}, {"saturated_bias", d.weights.saturated_bias}});
   }
+  // The float model as the engine holds it (every f16 weight converted to f32), and the int8
+  // file's bytes by dtype: what the size target is measured against.
+  size_t float32_bytes = 0;
+  for (const engine::TensorEntry& e : float_file->entries())
+    float32_bytes += e.dtype == engine::DType::kF16 ? e.size * 2 : e.size;
+  Result<engine::ModelFile> int8_file = engine::ModelFile::open_bytes(std::as_bytes(std::span(*bytes)), out);
+  if (!int8_file) return fail(int8_file.error().message);
+  nlohmann::json by_dtype = nlohmann::json::object();
+  for (const engine::TensorEntry& e : int8_file->entries())
+    by_dtype[e.dtype_name] = by_dtype.value(e.dtype_name, size_t{0}) + e.size;
   const nlohmann::json summary = {{"float_model", model}, {"float_bytes", float_file->file_size()},
+                                  {"float32_bytes", float32_bytes}, {"int8_bytes_by_dtype", by_dtype},
                                   {"int8_model", out}, {"int8_bytes", bytes->size()},
                                   {"calibration", calibration_json}, {"layers", rows}};
   if (!report.empty())
@@ -139,8 +151,10 @@ int main(int argc, char** argv) {
     }
   std::printf("%s: %zu of %zu layers int8 (%s, %zu calibration frames, SQNR threshold %.1f dB)\n", out.c_str(),
               int8_layers, decisions.size(), calibration_method_name(*method), n, min_sqnr);
-  std::printf("size: %zu bytes, %.1f %% of the float file's %zu\n", bytes->size(),
-              100.0 * static_cast<double>(bytes->size()) / static_cast<double>(float_file->file_size()), float_file->file_size());
+  std::printf("size: %zu bytes, %.1f %% of the float file's %zu (f16), %.1f %% of the float model's %zu as f32\n",
+              bytes->size(), 100.0 * static_cast<double>(bytes->size()) / static_cast<double>(float_file->file_size()),
+              float_file->file_size(), 100.0 * static_cast<double>(bytes->size()) / static_cast<double>(float32_bytes),
+              float32_bytes);
   for (const LayerDecision& d : decisions)
     if (!d.int8) std::printf("float: %s: %s\n", d.layer.module.c_str(), d.reason.c_str());
   return 0;
