@@ -42,3 +42,6 @@ dfgap_graph_test(engine_graph_no_allocation_test no_allocation_test.cc)
 dfgap_graph_test(engine_graph_pose_test pose_test.cc)
 target_link_libraries(engine_graph_pose_test PRIVATE dfgap_dataset)
 dfgap_graph_test(engine_graph_pose_no_allocation_test pose_no_allocation_test.cc)
+# The pose stage's int8 live operators against the reference kernels.
+dfgap_test(engine_graph_live_parts_test live_parts_test.cc)
+target_link_libraries(engine_graph_live_parts_test PRIVATE dfgap_engine_graph)

@@ -3,12 +3,16 @@
 #include <cstring>
 #include <memory>
 
+#include "model/engine/graph/int8_layer.h"
 #include "model/engine/graph/live_parts.h"
+#include "model/engine/graph/live_rows.h"
 #include "model/engine/ops/activation.h"
 #include "model/engine/ops/check.h"
+#include "model/engine/ops/convert.h"
 #include "model/engine/ops/elementwise.h"
 #include "model/engine/ops/linear.h"
 #include "model/engine/ops/normalization.h"
+#include "model/engine/ops/quantized.h"
 
 namespace dfgap::engine::graph {
 
@@ -43,20 +47,80 @@ LiveLayers::Run LiveLayers::check_f32(std::vector<TensorId> ids) const {
   };
 }
 
-Result<TensorId> LiveLayers::linear(const std::string& fc, TensorId x, const Tensor* row_scale) {
-  Result<Tensor> w = weight(fc + ".weight");
-  if (!w) return w.error();
-  Tensor bias{DType::kF32, Shape{w->shape[0]}, nullptr, {}};
-  if (layers.weights.file().find(fc + ".bias") != nullptr) {
-    Result<Tensor> b = weight(fc + ".bias");
-    if (!b) return b.error();
-    bias = *b;
+void LiveLayers::kernel_step(const std::string& name, TensorId x, TensorId y, Kernel k) {
+  if (layers.xnnpack != nullptr) {
+    graph().step_at_build(name, {x, count}, {y},
+                          [=, n = count, max = max_parts](std::span<const Tensor> v) -> Result<Step> {
+                            Result<LiveOperator> op = k.xnnpack(at(v, x), at(v, y));
+                            if (!op) return with_context(name, op.error());
+                            auto shared = std::make_shared<LiveOperator>(std::move(*op));  // a Step is copyable
+                            return Step([=](std::span<const Tensor> views) {
+                              return shared->run(live_parts(at(views, n), max));
+                            });
+                          });
+    return;
   }
+  step(name, {x}, {y},
+       [=](std::span<const Tensor> v, int) -> Status {
+         if (Status s = k.check(at(v, x), at(v, y)); !s) return with_context(name, s.error());
+         return Status::Ok();
+       },
+       [=](std::span<const Tensor> v, int parts) {
+         return k.reference(leading(at(v, x), parts), leading(at(v, y), parts));
+       });
+}
+
+Result<TensorId> LiveLayers::int8_layer(const std::string& module, TensorId x, const Shape& y_shape,
+                                        const Tensor& weight, Kernel k) {
+  Result<Int8LayerQuantization> q = int8_layer_quantization(layers.weights.file().config(), module);
+  if (!q) return q.error();
+  const Tensor in_t{DType::kI8, graph().shape(x), nullptr, q->input}, out_t{DType::kI8, y_shape, nullptr, q->output};
+  if (Status s = ops::check_quantization(in_t, weight, out_t, module.c_str()); !s) return s.error();
+  const ops::xnn::ThreadPool* pool = layers.xnnpack;
+  const TensorId xq = graph().tensor(module + ".input_q", graph().shape(x), DType::kI8, q->input);
+  kernel_step(module + ".quantize", x, xq,
+              {[=](const Tensor& a, const Tensor& b) { return live_quantize_f32(*pool, a, b); },
+               [](const Tensor& a, const Tensor& b) { return ops::quantize_ref(a, b); },
+               [](const Tensor& a, const Tensor& b) { return ops::check_convert(a, b, DType::kF32, DType::kI8); }});
+  const TensorId yq = graph().tensor(module + ".q", y_shape, DType::kI8, q->output);
+  kernel_step(module, xq, yq, std::move(k));
+  const TensorId y = graph().tensor(module, y_shape);
+  kernel_step(module + ".dequantize", yq, y,
+              {[=](const Tensor& a, const Tensor& b) { return live_dequantize_f32(*pool, a, b); },
+               [](const Tensor& a, const Tensor& b) { return ops::dequantize_ref(a, b); },
+               [](const Tensor& a, const Tensor& b) { return ops::check_convert(a, b, DType::kI8, DType::kF32); }});
+  return y;
+}
+
+Result<TensorId> LiveLayers::linear(const std::string& fc, TensorId x, const Tensor* row_scale) {
+  const TensorEntry* entry = layers.weights.file().find(fc + ".weight");
+  const bool int8 = entry != nullptr && entry->dtype == DType::kI8;
+  Result<Tensor> w = int8 ? layers.weights.tensor(fc + ".weight") : weight(fc + ".weight");
+  if (!w) return w.error();
   Shape out = graph().shape(x);
   if (w->shape.rank != 2 || out[0] != max_parts || out[out.rank - 1] != w->shape[1])
     return Error{fc + ".weight: does not take the " + std::to_string(out[out.rank - 1]) + " features of " +
                  graph().name(x)};
   const int64_t rows = w->shape[0], cols = w->shape[1];
+  out[out.rank - 1] = rows;
+  if (int8) {
+    Result<DenseWeights> q = dense_weights(layers, fc, 2);
+    if (!q) return q.error();
+    const Tensor wq = q->weight, bq = q->bias;
+    const ops::xnn::ThreadPool* pool = layers.xnnpack;
+    return int8_layer(fc, x, out, wq,
+                      {[=](const Tensor& a, const Tensor& b) { return live_linear_qc8(*pool, a, wq, &bq, b); },
+                       [=](const Tensor& a, const Tensor& b) { return ops::linear_q8_ref(a, wq, &bq, b); },
+                       [=](const Tensor& a, const Tensor& b) {
+                         return ops::check_linear(a, wq, &bq, b, DType::kI8, DType::kI8, DType::kI32);
+                       }});
+  }
+  Tensor bias{DType::kF32, Shape{rows}, nullptr, {}};
+  if (layers.weights.file().find(fc + ".bias") != nullptr) {
+    Result<Tensor> b = weight(fc + ".bias");
+    if (!b) return b.error();
+    bias = *b;
+  }
   Tensor wt = *w;
   if (row_scale != nullptr) {
     if (!(row_scale->shape == Shape{rows})) return Error{fc + ": the LayerScale does not have " + std::to_string(rows) + " channels"};
@@ -70,24 +134,19 @@ Result<TensorId> LiveLayers::linear(const std::string& fc, TensorId x, const Ten
     wt.data = wf;
     bias.data = bf;
   }
-  out[out.rank - 1] = rows;
   const TensorId y = graph().tensor(fc, out);
-  const bool biased = bias.data != nullptr;
-  if (const ops::xnn::ThreadPool* pool = layers.xnnpack) {
-    graph().step_at_build(fc, {x, count}, {y}, [=, n = count, max = max_parts](std::span<const Tensor> v) -> Result<Step> {
-      Result<LiveOperator> op = live_linear_f32(*pool, at(v, x), wt, biased ? &bias : nullptr, at(v, y));
-      if (!op) return op.error();
-      auto shared = std::make_shared<LiveOperator>(std::move(*op));  // a Step is copyable, the operator not
-      return Step([=](std::span<const Tensor> views) { return shared->run(live_parts(at(views, n), max)); });
-    });
-    return y;
-  }
-  auto run = [=](std::span<const Tensor> v, int parts) {
-    return ops::linear_ref(leading(at(v, x), parts), wt, biased ? &bias : nullptr, leading(at(v, y), parts));
-  };
-  step(fc, {x}, {y}, [=](std::span<const Tensor> v, int) {
-    return ops::check_linear(at(v, x), wt, biased ? &bias : nullptr, at(v, y), DType::kF32, DType::kF32, DType::kF32);
-  }, run);
+  const Tensor* b = bias.data != nullptr ? &bias : nullptr;
+  if (layers.quantizable != nullptr)
+    layers.quantizable->push_back({fc, "", true, x, y, graph().step_count(), {}, wt, bias, count, {}});
+  const ops::xnn::ThreadPool* pool = layers.xnnpack;
+  const Tensor bt = bias;
+  const bool biased = b != nullptr;
+  kernel_step(fc, x, y,
+              {[=](const Tensor& a, const Tensor& o) { return live_linear_f32(*pool, a, wt, biased ? &bt : nullptr, o); },
+               [=](const Tensor& a, const Tensor& o) { return ops::linear_ref(a, wt, biased ? &bt : nullptr, o); },
+               [=](const Tensor& a, const Tensor& o) {
+                 return ops::check_linear(a, wt, biased ? &bt : nullptr, o, DType::kF32, DType::kF32, DType::kF32);
+               }});
   return y;
 }
 

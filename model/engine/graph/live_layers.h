@@ -10,6 +10,7 @@
 
 #include "common/result.h"
 #include "model/engine/graph/layers.h"
+#include "model/engine/graph/live_parts.h"
 
 namespace dfgap::engine::graph {
 
@@ -24,8 +25,25 @@ struct LiveLayers {
   void step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Run check, Run run);
 
   // nn.Linear `fc` over the last dim of x [max_parts, ..., in] (bias when the file has one);
-  // row_scale (LayerScale's gamma, [out]) folded into the weight rows and bias at setup.
+  // row_scale (LayerScale's gamma, [out]) folded into the weight rows and bias at setup. A float
+  // layer is recorded in Layers::quantizable with those folded weights, so the quantizer's i8
+  // weight already holds the gamma: an int8 layer (an i8 weight in the file, int8_layer.h)
+  // ignores row_scale and runs quantize, the int8 kernel, dequantize over the live parts.
   Result<TensorId> linear(const std::string& fc, TensorId x, const Tensor* row_scale = nullptr);
+
+  // A layer's kernel over the live parts, given its views resolved at build (x, y): the XNNPACK
+  // operator re-set-up per part count, the reference kernel on the leading parts' views, and
+  // the check of the full views at build.
+  struct Kernel {
+    std::function<Result<LiveOperator>(const Tensor& x, const Tensor& y)> xnnpack;
+    std::function<Status(const Tensor& x, const Tensor& y)> reference, check;
+  };
+  // x -> y [y_shape] as one step with the kernel (XNNPACK when the Layers name a pool).
+  void kernel_step(const std::string& name, TensorId x, TensorId y, Kernel k);
+  // The int8 layer `module` (its quantization in config.int8.layers) over x (f32) -> a new f32
+  // tensor of y_shape: x quantized, the int8 kernel (i8 views), the output dequantized.
+  Result<TensorId> int8_layer(const std::string& module, TensorId x, const Shape& y_shape, const Tensor& weight,
+                              Kernel k);
   Result<TensorId> layernorm(const std::string& norm, float eps, TensorId x);
   // In place: gelu(a); a += b (same shape).
   void gelu(const std::string& name, TensorId a);

@@ -52,4 +52,18 @@ Result<LiveOperator> live_conv2d_f32(const ops::xnn::ThreadPool& pool, const ops
                                      const Tensor& input, const Tensor& weights, const Tensor* bias,
                                      const Tensor& output);
 
+// The int8 layer's three steps over the live parts (graph/int8_layer.h): f32 -> qs8 with the
+// output's quantization, qs8 -> f32 with the input's, over the last dimension as ops/convert.h.
+Result<LiveOperator> live_quantize_f32(const ops::xnn::ThreadPool& pool, const Tensor& input, const Tensor& output);
+Result<LiveOperator> live_dequantize_f32(const ops::xnn::ThreadPool& pool, const Tensor& input, const Tensor& output);
+// qc8 fully connected over the last dimension (ops::linear_q8_ref's layout). XNNPACK here has
+// no qc8 fully connected operator: a 1x1 qc8 convolution over rows x 1 x 1 pixels is one (a
+// GEMM, no indirection buffer), as ops/xnnpack/linear.cc's linear_qc8.
+Result<LiveOperator> live_linear_qc8(const ops::xnn::ThreadPool& pool, const Tensor& input, const Tensor& weights,
+                                     const Tensor* bias, const Tensor& output);
+// qc8 NHWC convolution (ops::conv2d_q8_ref's geometry), the batch being the parts.
+Result<LiveOperator> live_conv2d_qc8(const ops::xnn::ThreadPool& pool, const ops::Conv2dParams& p,
+                                     const Tensor& input, const Tensor& weights, const Tensor* bias,
+                                     const Tensor& output);
+
 }  // namespace dfgap::engine::graph

@@ -4,47 +4,47 @@
 #include <string>
 
 #include "model/engine/graph/live_parts.h"
+#include "model/engine/graph/live_rows.h"
 #include "model/engine/ops/attention.h"
 #include "model/engine/ops/check.h"
 #include "model/engine/ops/conv2d.h"
+#include "model/engine/ops/quantized.h"
 
 namespace dfgap::engine::graph {
 namespace {
 
 const Tensor& at(std::span<const Tensor> v, TensorId id) { return v[static_cast<size_t>(id)]; }
 
+// The 14 x 14 stride 14 convolution over the live crops; an i8 weight in the file (the
+// quantizer's, int8_layer.h) runs it as int8 between the float crops and patch features.
 Result<TensorId> patch_embed(LiveLayers& l, TensorId crops, int patch) {
   const std::string name = "pose.vit.patch_embed";
-  Result<Tensor> w = l.weight(name + ".weight");
+  Result<DenseWeights> w = dense_weights(l.layers, name, 4);
   if (!w) return w.error();
-  Result<Tensor> b = l.weight(name + ".bias");
-  if (!b) return b.error();
-  if (w->shape.rank != 4 || w->shape[1] != patch || w->shape[2] != patch)
+  if (w->weight.shape[1] != patch || w->weight.shape[2] != patch)
     return Error{name + ".weight: not a " + std::to_string(patch) + "x" + std::to_string(patch) + " OHWI convolution"};
   ops::Conv2dParams p;
   p.stride_h = p.stride_w = patch;
-  Result<Shape> out = ops::conv2d_output_shape(p, l.graph().shape(crops), w->shape);
+  Result<Shape> out = ops::conv2d_output_shape(p, l.graph().shape(crops), w->weight.shape);
   if (!out) return with_context(name, out.error());
+  const Tensor wt = w->weight, bt = w->bias;
+  const ops::xnn::ThreadPool* pool = l.layers.xnnpack;
+  if (wt.dtype == DType::kI8)
+    return l.int8_layer(name, crops, *out, wt,
+                        {[=](const Tensor& a, const Tensor& b) { return live_conv2d_qc8(*pool, p, a, wt, &bt, b); },
+                         [=](const Tensor& a, const Tensor& b) { return ops::conv2d_q8_ref(p, a, wt, &bt, b); },
+                         [=](const Tensor& a, const Tensor& b) {
+                           return ops::check_conv2d(p, a, wt, &bt, b, DType::kI8, DType::kI8, DType::kI32);
+                         }});
   const TensorId y = l.graph().tensor(name, *out);
-  const Tensor wt = *w, bt = *b;
-  if (const ops::xnn::ThreadPool* pool = l.layers.xnnpack) {
-    l.graph().step_at_build(name, {crops, l.count}, {y},
-                            [=, n = l.count, max = l.max_parts](std::span<const Tensor> v) -> Result<Step> {
-                              Result<LiveOperator> op = live_conv2d_f32(*pool, p, at(v, crops), wt, &bt, at(v, y));
-                              if (!op) return op.error();
-                              auto shared = std::make_shared<LiveOperator>(std::move(*op));
-                              return Step([=](std::span<const Tensor> views) {
-                                return shared->run(live_parts(at(views, n), max));
-                              });
-                            });
-    return y;
-  }
-  auto run = [=](std::span<const Tensor> v, int parts) {
-    return ops::conv2d_ref(p, leading(at(v, crops), parts), wt, &bt, leading(at(v, y), parts));
-  };
-  l.step(name, {crops}, {y}, [=](std::span<const Tensor> v, int) {
-    return ops::check_conv2d(p, at(v, crops), wt, &bt, at(v, y), DType::kF32, DType::kF32, DType::kF32);
-  }, run);
+  if (l.layers.quantizable != nullptr)
+    l.layers.quantizable->push_back({name, "", false, crops, y, l.graph().step_count(), p, wt, bt, l.count, {}});
+  l.kernel_step(name, crops, y,
+                {[=](const Tensor& a, const Tensor& b) { return live_conv2d_f32(*pool, p, a, wt, &bt, b); },
+                 [=](const Tensor& a, const Tensor& b) { return ops::conv2d_ref(p, a, wt, &bt, b); },
+                 [=](const Tensor& a, const Tensor& b) {
+                   return ops::check_conv2d(p, a, wt, &bt, b, DType::kF32, DType::kF32, DType::kF32);
+                 }});
   return y;
 }
 
