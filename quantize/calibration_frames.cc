@@ -27,9 +27,9 @@ std::vector<float> network_input(const unsigned char* rgb, int width, int height
 
 namespace {
 
-Result<std::vector<std::vector<float>>> from_split(const std::filesystem::path& split, int size, size_t max_frames) {
+Result<std::vector<RgbFrame>> from_split(const std::filesystem::path& split, size_t max_frames) {
   std::ifstream index(split / "index.txt");
-  std::vector<std::vector<float>> frames;
+  std::vector<RgbFrame> frames;
   for (std::string view; frames.size() < max_frames && std::getline(index, view);) {
     if (view.empty()) continue;
     const std::filesystem::path png = split / "rgb" / (view + ".png");
@@ -37,12 +37,12 @@ Result<std::vector<std::vector<float>>> from_split(const std::filesystem::path& 
     if (bgr.empty()) return Error{png.string() + ": cannot read the view's image"};
     cv::Mat rgb;
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    frames.push_back(network_input(rgb.data, rgb.cols, rgb.rows, size));
+    frames.push_back({rgb.cols, rgb.rows, std::vector<unsigned char>(rgb.data, rgb.data + rgb.total() * 3)});
   }
   return frames;
 }
 
-Result<std::vector<std::vector<float>>> from_replay(const std::filesystem::path& path, int size, size_t max_frames) {
+Result<std::vector<RgbFrame>> from_replay(const std::filesystem::path& path, size_t max_frames) {
   camera::ReplayConfig config;
   config.path = path;
   Result<std::unique_ptr<camera::ReplaySource>> source = camera::ReplaySource::open(config);
@@ -50,27 +50,36 @@ Result<std::vector<std::vector<float>>> from_replay(const std::filesystem::path&
   Result<std::unique_ptr<camera::RgbConverter>> convert = camera::RgbConverter::create();
   if (!convert) return convert.error();
   const camera::FrameFormat format = (*source)->format();
-  std::vector<uint8_t> rgb(camera::rgb_bytes(format));
-  std::vector<std::vector<float>> frames;
+  std::vector<RgbFrame> frames;
   while (frames.size() < max_frames) {
     camera::Frame frame;
     const camera::Grab g = (*source)->next(std::chrono::milliseconds(1000), frame);
     if (g != camera::Grab::kFrame) break;
-    if (Status s = (*convert)->convert(frame, rgb); !s) return with_context(path.string(), s.error());
-    frames.push_back(network_input(rgb.data(), static_cast<int>(format.width), static_cast<int>(format.height), size));
+    RgbFrame f{static_cast<int>(format.width), static_cast<int>(format.height),
+               std::vector<unsigned char>(camera::rgb_bytes(format))};
+    if (Status s = (*convert)->convert(frame, f.rgb); !s) return with_context(path.string(), s.error());
+    frames.push_back(std::move(f));
   }
   return frames;
 }
 
 }  // namespace
 
-Result<std::vector<std::vector<float>>> load_calibration_frames(const std::filesystem::path& path, int image_size,
-                                                                size_t max_frames) {
-  Result<std::vector<std::vector<float>>> frames = std::filesystem::exists(path / "index.txt")
-                                                       ? from_split(path, image_size, max_frames)
-                                                       : from_replay(path, image_size, max_frames);
+bool is_dataset_split(const std::filesystem::path& path) { return std::filesystem::exists(path / "index.txt"); }
+
+Result<std::vector<RgbFrame>> load_calibration_rgb(const std::filesystem::path& path, size_t max_frames) {
+  Result<std::vector<RgbFrame>> frames = is_dataset_split(path) ? from_split(path, max_frames) : from_replay(path, max_frames);
   if (!frames) return frames;
   if (frames->empty()) return Error{path.string() + ": no calibration frame"};
+  return frames;
+}
+
+Result<std::vector<std::vector<float>>> load_calibration_frames(const std::filesystem::path& path, int image_size,
+                                                                size_t max_frames) {
+  Result<std::vector<RgbFrame>> rgb = load_calibration_rgb(path, max_frames);
+  if (!rgb) return rgb.error();
+  std::vector<std::vector<float>> frames;
+  for (const RgbFrame& f : *rgb) frames.push_back(network_input(f.rgb.data(), f.width, f.height, image_size));
   return frames;
 }
 

@@ -20,6 +20,17 @@ using Progress = std::function<void(size_t done, size_t total)>;
 Result<std::vector<std::vector<float>>> load_calibration_frames(const std::filesystem::path& path, int image_size,
                                                                 size_t max_frames);
 
+// A calibration frame at the camera's size, RGB 8-bit (width * 3 per row): what the pose
+// stage crops its parts from.
+struct RgbFrame {
+  int width = 0, height = 0;
+  std::vector<unsigned char> rgb;
+};
+// The same frames as load_calibration_frames, before the resize; same errors.
+Result<std::vector<RgbFrame>> load_calibration_rgb(const std::filesystem::path& path, size_t max_frames);
+// Whether path is a dataset split (index.txt): its views carry part masks and a camera.
+bool is_dataset_split(const std::filesystem::path& path);
+
 // One RGB image (8-bit, width * 3 per row) as the network input.
 std::vector<float> network_input(const unsigned char* rgb, int width, int height, int image_size);
 

@@ -27,7 +27,13 @@ engine::Tensor live(const engine::Tensor& t, int64_t rows, int64_t per_row) {
 
 Calibrator::Calibrator(const engine::graph::Graph& graph, engine::graph::TensorId image,
                        std::vector<engine::graph::QuantizableLayer> layers, CalibrationOptions options)
-    : graph_(graph), image_(image), options_(options), at_step_(graph.steps()) {
+    : Calibrator(graph, std::move(layers), options) {
+  image_ = image;
+}
+
+Calibrator::Calibrator(const engine::graph::Graph& graph, std::vector<engine::graph::QuantizableLayer> layers,
+                       CalibrationOptions options)
+    : graph_(graph), options_(options), at_step_(graph.steps()) {
   for (engine::graph::QuantizableLayer& call : layers) {
     size_t index = decisions_.size();
     for (size_t i = 0; i < decisions_.size(); ++i)
@@ -39,12 +45,20 @@ Calibrator::Calibrator(const engine::graph::Graph& graph, engine::graph::TensorI
   layers_.resize(decisions_.size());
 }
 
-Status Calibrator::run(Pass pass, std::span<const float> image) {
-  const engine::Tensor& in = graph_.tensor(image_);
-  if (image.size() != static_cast<size_t>(in.shape.elements()))
-    return Error{"a calibration frame has " + std::to_string(image.size()) + " values, the network's input " +
-                 std::to_string(in.shape.elements())};
-  std::memcpy(in.data, image.data(), image.size() * sizeof(float));
+Calibrator::Feed Calibrator::image_feed(std::span<const float> image) const {
+  return [this, image](const engine::graph::Graph& g) -> Status {
+    if (image_ < 0) return Error{"this calibrator's graph takes a feed, not an image"};
+    const engine::Tensor& in = g.tensor(image_);
+    if (image.size() != static_cast<size_t>(in.shape.elements()))
+      return Error{"a calibration frame has " + std::to_string(image.size()) + " values, the network's input " +
+                   std::to_string(in.shape.elements())};
+    std::memcpy(in.data, image.data(), image.size() * sizeof(float));
+    return Status::Ok();
+  };
+}
+
+Status Calibrator::run(Pass pass, const Feed& feed) {
+  if (Status s = feed(graph_); !s) return s;
   return graph_.run_observed([&](size_t step) -> Status {
     for (size_t site : at_step_[step])
       if (Status s = observe(pass, sites_[site]); !s) return with_context(sites_[site].call.module, s.error());
@@ -52,9 +66,13 @@ Status Calibrator::run(Pass pass, std::span<const float> image) {
   });
 }
 
-Status Calibrator::observe_ranges(std::span<const float> image) { return run(Pass::kRange, image); }
+Status Calibrator::observe_ranges(std::span<const float> image) { return observe_ranges(image_feed(image)); }
+Status Calibrator::observe_histograms(std::span<const float> image) { return observe_histograms(image_feed(image)); }
+Status Calibrator::measure_sqnr(std::span<const float> image) { return measure_sqnr(image_feed(image)); }
 
-Status Calibrator::observe_histograms(std::span<const float> image) {
+Status Calibrator::observe_ranges(const Feed& feed) { return run(Pass::kRange, feed); }
+
+Status Calibrator::observe_histograms(const Feed& feed) {
   if (!histograms_begun_) {
     for (Layer& l : layers_) {
       l.input.begin_histogram(options_.bins);
@@ -62,7 +80,7 @@ Status Calibrator::observe_histograms(std::span<const float> image) {
     }
     histograms_begun_ = true;
   }
-  return run(Pass::kHistogram, image);
+  return run(Pass::kHistogram, feed);
 }
 
 void Calibrator::choose() {
@@ -83,23 +101,30 @@ void Calibrator::choose() {
   }
 }
 
-Status Calibrator::measure_sqnr(std::span<const float> image) { return run(Pass::kSqnr, image); }
+Status Calibrator::measure_sqnr(const Feed& feed) { return run(Pass::kSqnr, feed); }
 
 Status Calibrator::observe(Pass pass, const Site& site) {
   Layer& l = layers_[site.layer];
   const LayerDecision& d = decisions_[site.layer];
   engine::Tensor x = graph_.tensor(site.call.input);
   engine::Tensor y = graph_.tensor(site.call.output);
+  // The live count is of the batch's first dimension; a linear over the last dim of a
+  // [parts, tokens, in] batch (the pose stage's) has `tokens` rows per live part.
+  const int64_t batch = x.shape[0];
+  const int64_t live_batch =
+      site.call.live_rows >= 0
+          ? std::clamp<int64_t>(*graph_.tensor(site.call.live_rows).as<const int32_t>(), 0, batch)
+          : batch;
+  if (live_batch == 0) return Status::Ok();  // nothing live this frame
   const int64_t in_width = site.call.linear ? d.layer.weights.shape[1] : 0;
   if (site.call.linear) {  // over the last dim (or each row flattened, for the heads' layers)
     x = live(x, x.shape.elements() / in_width, in_width);
     y = live(y, y.shape.elements() / d.layer.weights.shape[0], d.layer.weights.shape[0]);
   }
-  if (site.call.live_rows >= 0) {
-    const int64_t rows = std::clamp<int64_t>(*graph_.tensor(site.call.live_rows).as<const int32_t>(), 0, x.shape[0]);
-    if (rows == 0) return Status::Ok();  // nothing live this frame
-    x.shape[0] = rows;
-    y.shape[0] = rows;
+  if (live_batch < batch) {
+    const int64_t rows_per_item = x.shape[0] / std::max<int64_t>(batch, 1);
+    x.shape[0] = live_batch * rows_per_item;
+    y.shape[0] = live_batch * rows_per_item;
   }
   switch (pass) {
     case Pass::kRange:
@@ -147,7 +172,7 @@ const std::vector<LayerDecision>& Calibrator::decide(double min_sqnr_db) {
     }
     if (l.input.count() == 0) {
       d.int8 = false;
-      d.reason = "not reached by the calibration frames (no live rows: nothing detected)";
+      d.reason = "not reached by the calibration frames (no live rows: nothing detected, or no part cropped)";
       continue;
     }
     if (l.signal == 0.0) {

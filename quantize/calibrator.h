@@ -9,6 +9,7 @@
 //      output dequantized) against its float output: the layer's SQNR.
 // A layer keeps float when its SQNR is below the threshold or its weights cannot be quantized
 // (mixed precision); the report says which and why.
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -36,6 +37,11 @@ class Calibrator {
   // graph: the float network, its layers recorded by Layers::quantizable; image: its input.
   Calibrator(const engine::graph::Graph& graph, engine::graph::TensorId image,
              std::vector<engine::graph::QuantizableLayer> layers, CalibrationOptions options);
+  // A graph of several inputs (the pose stage's: camera image, part masks, classes, count):
+  // each pass is given a Feed that writes one frame into the graph's input views.
+  Calibrator(const engine::graph::Graph& graph, std::vector<engine::graph::QuantizableLayer> layers,
+             CalibrationOptions options);
+  using Feed = std::function<Status(const engine::graph::Graph&)>;
 
   // Each frame: the input tensor's values (NHWC floats, the graph's input shape).
   Status observe_ranges(std::span<const float> image);
@@ -43,6 +49,10 @@ class Calibrator {
   // After the histograms: chooses the activation quantization and quantizes the weights.
   void choose();
   Status measure_sqnr(std::span<const float> image);  // after choose()
+  // The same passes with the frame written by `feed`.
+  Status observe_ranges(const Feed& feed);
+  Status observe_histograms(const Feed& feed);
+  Status measure_sqnr(const Feed& feed);
   // Decides int8 or float per layer (after measure_sqnr); min_sqnr_db: the threshold.
   const std::vector<LayerDecision>& decide(double min_sqnr_db);
 
@@ -60,11 +70,12 @@ class Calibrator {
     engine::graph::QuantizableLayer call;
   };
   enum class Pass { kRange, kHistogram, kSqnr };
-  Status run(Pass pass, std::span<const float> image);
+  Status run(Pass pass, const Feed& feed);
+  Feed image_feed(std::span<const float> image) const;
   Status observe(Pass pass, const Site& site);
 
   const engine::graph::Graph& graph_;
-  engine::graph::TensorId image_;
+  engine::graph::TensorId image_ = -1;
   CalibrationOptions options_;
   std::vector<LayerDecision> decisions_;
   std::vector<Layer> layers_;

@@ -9,7 +9,7 @@
 namespace dfgap::quantize {
 
 Result<FloatNetwork> build_float_network(const std::string& model_path, const engine::ops::xnn::ThreadPool* pool,
-                                         bool accept_int8) {
+                                         bool accept_int8, const engine::graph::PartMaskOptions* part_masks) {
   using namespace engine::graph;
   Result<engine::ModelFile> file = engine::ModelFile::open(model_path);
   if (!file) return file.error();
@@ -40,6 +40,12 @@ Result<FloatNetwork> build_float_network(const std::string& model_path, const en
   for (TensorId id : {rpn->boxes, rpn->scores, rpn->count, f->p2, f->p3, f->p4, f->p5, det->boxes, det->scores,
                       det->labels, det->count, *masks})
     b.output(id);
+  if (part_masks != nullptr) {
+    Result<PartMasks> parts = add_part_masks(l, static_cast<int>(b.shape(f->image)[1]), *det, *masks, *part_masks);
+    if (!parts) return parts.error();
+    for (TensorId id : {parts->masks, parts->detection, parts->count}) b.output(id);
+    net.part_masks = *parts;
+  }
   if (f->has_mixture)
     for (TensorId id : {f->mixture.mu, f->mixture.sigma, f->mixture.rho, f->mixture.map}) b.output(id);
   Result<Graph> g = b.build(engine::ops::xnn::kReadPadBytes, net.weights->owned_bytes());

@@ -58,9 +58,10 @@ def main():
     layers = r["layers"]
     n8 = sum(1 for l in layers if l["int8"])
     cal = r["calibration"]
+    pose = cal.get("pose", {})
     lines = ["# int8 quantization", "",
              "The shipped int8 model `model/weights/dfgap-edge-int8.dfgap` is made from the shipped float model "
-             "and the shipped calibration frames (`model/weights/calibration/`: 16 views of the synthetic val split) "
+             "and the shipped calibration frames (`model/weights/calibration/`: 16 views of the synthetic val split with their part annotations) "
              "by `dfgap-quantize` (`quantize/`). Every figure on this page comes from one run of", "",
              f"    {a.command}", "",
              "which rewrites this file. The same inputs give the same bytes (`quantize_test`'s "
@@ -76,10 +77,17 @@ def main():
              "- In the graph an int8 layer is three steps: quantize its input, the int8 kernel (XNNPACK qc8, or the "
              "int8 reference kernel), dequantize; everything else (LayerNorm, GELU, the rolls, the density map, "
              "softmax, RoIAlign, NMS) stays float32.",
-             "- Not quantized yet: the pose stage (its ViT and heads, 2.7 M of the 6.4 M weights) stays float: the "
-             "quantizer does not calibrate it, and its live-part XNNPACK operators have no int8 variant yet. The "
-             "Rolling-UNet's `lo2_*.out` linears stay float by the SQNR rule: their input batch norm, folded into "
-             "the weight columns, spreads each row's range over channels that one per-row scale cannot serve.", ""]
+             "- The pose stage is calibrated on its own float graph (crop step, ViT, heads) with each frame's parts: "
+             + (f"the ground-truth part masks of the calibration views ({pose['posed_parts']} parts over the frames, at "
+                f"most {pose['max_parts']} per frame)" if pose.get("parts") == "ground_truth" else
+                f"the float segmentation's own part masks ({pose.get('posed_parts', 0)} parts over the frames)")
+             + "; its layers run int8 over the live parts (reference kernels, or XNNPACK operators set up again per "
+             "part count). A layer no frame reached stays float with that reason. On the golden view's crops the "
+             "int8 stage against float is checked by `quantize_pose_int8_test` (`ctest -R PoseInt8` prints the "
+             "rotation angle, translation and keypoint SQNR).",
+             "- The Rolling-UNet's `lo2_*.out` linears stay float by the SQNR rule: their input batch norm, folded "
+             "into the weight columns, spreads each row's range over channels that one per-row scale cannot serve; "
+             "the other layers below the threshold are listed with their SQNR below.", ""]
     if a.float_eval and a.int8_eval:
         accuracy(lines, load(a.float_eval), load(a.int8_eval))
     else:

@@ -7,8 +7,8 @@
 
 namespace dfgap::engine::graph::testing {
 
-Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack) {
-  Result<ModelFile> file = ModelFile::open(weights_path());
+Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack, const std::string& model) {
+  Result<ModelFile> file = ModelFile::open(model.empty() ? weights_path() : model);
   if (!file) return file.error();
   const nlohmann::json pose = file->config()["pose"];
   const std::vector<std::string> convs = conv_weight_names(*file, kPoseConvModules);

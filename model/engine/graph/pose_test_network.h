@@ -18,8 +18,10 @@ struct PoseNetwork {
 };
 
 // Every output kept alive to the end of the graph; xnnpack: the ViT's patch embedding and every
-// linear of the stage on XNNPACK on that pool (null: all on the reference kernels).
-Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack = nullptr);
+// linear of the stage on XNNPACK on that pool (null: all on the reference kernels). model: the
+// model file (empty: the shipped float model; the quantizer's tests pass an int8 one).
+Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack = nullptr,
+                               const std::string& model = "");
 
 // Copies the golden view-0 pose inputs (pose.view0.crop NCHW, geometry, cls) into the graph's
 // input views and sets the count; returns the number of parts.

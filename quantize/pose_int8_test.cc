@@ -1,0 +1,212 @@
+// The pose stage as the quantizer makes it int8: calibrated on a fixture split's ground-truth
+// parts through the crop step (quantize/pose_network.h), written into an int8 model file, loaded
+// by the engine and run on the golden view's crops next to the float stage, on the reference
+// kernels and on XNNPACK: rotation within a few degrees, translation and keypoints close; and,
+// like graph/pose_no_allocation_test.cc, repeated runs with a changing part count allocate
+// nothing (this binary counts every heap call: common/malloc_counter.h).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/malloc_counter.h"
+#include "model/engine/graph/golden.h"
+#include "model/engine/graph/pose_test_network.h"
+#include "model/engine/model_file.h"
+#include "model/engine/ops/xnnpack/thread_pool.h"
+#include "model/engine/test_scripts.h"
+#include "quantize/calibrator.h"
+#include "quantize/int8_model.h"
+#include "quantize/part_frames.h"
+#include "quantize/pose_network.h"
+
+namespace dfgap::quantize {
+namespace {
+
+namespace ts = engine::test_scripts;
+namespace eg = engine::graph;
+
+constexpr int kMaxParts = 16;
+
+std::string shipped() { return ts::source_dir() + "/model/weights/dfgap-edge.dfgap"; }
+// The shipped calibration frames (a split of val views with their annotations); the golden view
+// is a test-seen one, so the stage is compared on crops it was not calibrated on.
+std::string calibration_split() { return ts::source_dir() + "/model/weights/calibration"; }
+constexpr size_t kCalibrationFrames = 8;
+
+// dfgap-quantize's pose passes, in process: the int8 model (the segmentation left float) and
+// the pose layers' decisions.
+struct Quantized {
+  std::string path;
+  std::vector<LayerDecision> decisions;
+};
+
+Result<Quantized> quantize_pose() {
+  Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(2);
+  if (!pool) return pool.error();
+  Result<PartFrames> frames = ground_truth_part_frames(calibration_split(), kMaxParts, kCalibrationFrames);
+  if (!frames) return frames.error();
+  Result<PoseNetwork> net = build_pose_network(shipped(), &*pool, frames->camera, kMaxParts);
+  if (!net) return net.error();
+  Calibrator cal(net->graph, net->layers, {CalibrationMethod::kMse, 99.99, 512});
+  std::vector<Calibrator::Feed> feeds;
+  for (const PartFrame& f : frames->frames)
+    feeds.push_back([&net, &f](const eg::Graph&) { return feed_part_frame(*net, f); });
+  for (const auto& feed : feeds)
+    if (Status s = cal.observe_ranges(feed); !s) return s.error();
+  for (const auto& feed : feeds)
+    if (Status s = cal.observe_histograms(feed); !s) return s.error();
+  cal.choose();
+  for (size_t i = 0; i < 4; ++i)
+    if (Status s = cal.measure_sqnr(feeds[i]); !s) return s.error();
+  Quantized q{ts::temp_path("pose-int8.dfgap").string(), cal.decide(20.0)};
+  Result<engine::ModelFile> file = engine::ModelFile::open(shipped());
+  if (!file) return file.error();
+  Result<std::string> bytes = make_int8_model(*file, q.decisions, {{"method", "mse"}}, "test-pose-int8");
+  if (!bytes) return bytes.error();
+  std::ofstream out(q.path, std::ios::binary);
+  out.write(bytes->data(), static_cast<std::streamsize>(bytes->size()));
+  if (!out) return Error{q.path + ": cannot write"};
+  return q;
+}
+
+double angle_deg(const float* a, const float* b) {  // the rotation taking b to a
+  double trace = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) trace += double(a[k * 3 + i]) * b[k * 3 + i];
+  return std::acos(std::clamp((trace - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+double sqnr_db(const engine::Tensor& r, const engine::Tensor& g, int parts) {
+  const int64_t n = r.shape.elements() / r.shape[0] * parts;
+  double signal = 0, noise = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    const double d = double(r.as<const float>()[i]) - g.as<const float>()[i];
+    signal += double(r.as<const float>()[i]) * r.as<const float>()[i];
+    noise += d * d;
+  }
+  return 10.0 * std::log10(signal / std::max(noise, 1e-30));
+}
+
+class PoseInt8 : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    Result<Quantized> q = quantize_pose();
+    ASSERT_TRUE(q.ok()) << q.error().message;
+    quantized_ = std::make_unique<Quantized>(std::move(*q));
+    Result<engine::ModelFile> golden = engine::ModelFile::open(eg::testing::golden_path());
+    ASSERT_TRUE(golden.ok()) << golden.error().message;
+    golden_ = std::make_unique<engine::ModelFile>(std::move(*golden));
+  }
+  static inline std::unique_ptr<Quantized> quantized_;
+  static inline std::unique_ptr<engine::ModelFile> golden_;
+
+  // The float and the int8 stage on the golden view's crops; the worst rotation angle between
+  // them (degrees), the largest translation difference (metres) and the keypoints' SQNR.
+  void compare(const engine::ops::xnn::ThreadPool* pool, const char* what, double max_deg, double max_t_m,
+               double min_keypoint_db) {
+    ASSERT_TRUE(quantized_);
+    Result<eg::testing::PoseNetwork> f = eg::testing::build_pose(kMaxParts, pool);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    Result<eg::testing::PoseNetwork> q = eg::testing::build_pose(kMaxParts, pool, quantized_->path);
+    ASSERT_TRUE(q.ok()) << q.error().message;
+    Result<int> parts = eg::testing::load_pose_inputs(*golden_, *f);
+    ASSERT_TRUE(parts.ok()) << parts.error().message;
+    ASSERT_TRUE(eg::testing::load_pose_inputs(*golden_, *q).ok());
+    ASSERT_GT(*parts, 0);
+    ASSERT_TRUE(f->graph.run().ok());
+    ASSERT_TRUE(q->graph.run().ok());
+    const float* rf = f->graph.tensor(f->outputs.rotation).as<const float>();
+    const float* rq = q->graph.tensor(q->outputs.rotation).as<const float>();
+    const float* tf = f->graph.tensor(f->outputs.translation).as<const float>();
+    const float* tq = q->graph.tensor(q->outputs.translation).as<const float>();
+    double worst_deg = 0, worst_t = 0;
+    for (int p = 0; p < *parts; ++p) {
+      worst_deg = std::max(worst_deg, angle_deg(rq + 9 * p, rf + 9 * p));
+      for (int i = 0; i < 3; ++i) worst_t = std::max(worst_t, double(std::abs(tq[3 * p + i] - tf[3 * p + i])));
+    }
+    auto sqnr_of = [&](eg::TensorId fi, eg::TensorId qi) {
+      return sqnr_db(f->graph.tensor(fi), q->graph.tensor(qi), *parts);
+    };
+    const double kp_db = sqnr_of(f->outputs.keypoints, q->outputs.keypoints);
+    const double tokens_db = sqnr_of(f->outputs.vit.tokens, q->outputs.vit.tokens);
+    std::printf("%s: %d parts, rotation within %.3f deg of float, translation within %.4f m, keypoints %.1f dB, "
+                "ViT tokens %.1f dB\n",
+                what, *parts, worst_deg, worst_t, kp_db, tokens_db);
+    EXPECT_LE(worst_deg, max_deg) << what;
+    EXPECT_LE(worst_t, max_t_m) << what;
+    EXPECT_GE(kp_db, min_keypoint_db) << what;
+  }
+};
+
+TEST_F(PoseInt8, MostPoseLayersAreInt8) {
+  ASSERT_TRUE(quantized_);
+  size_t int8 = 0;
+  for (const LayerDecision& d : quantized_->decisions) {
+    int8 += d.int8;
+    EXPECT_TRUE(d.int8 || !d.reason.empty()) << d.layer.module << " stays float without a reason";
+  }
+  EXPECT_GE(int8 * 10, quantized_->decisions.size() * 9) << int8 << " of " << quantized_->decisions.size();
+  Result<engine::ModelFile> file = engine::ModelFile::open(quantized_->path);
+  ASSERT_TRUE(file.ok()) << file.error().message;
+  const engine::TensorEntry* patch = file->find("pose.vit.patch_embed.weight");
+  ASSERT_NE(patch, nullptr);
+  EXPECT_EQ(patch->dtype, engine::DType::kI8);
+}
+
+// Measured (8 calibration views, 2 golden parts): rotation within 1.1 deg of float, translation
+// within 3.4 cm (parts 1-4 m away), keypoints 43 dB, the ViT's tokens 22 dB; the same on XNNPACK.
+TEST_F(PoseInt8, CloseToFloatOnTheGoldenCrops) { compare(nullptr, "pose int8, reference", 2.0, 0.05, 35.0); }
+
+TEST_F(PoseInt8, CloseToFloatOnTheGoldenCropsWithXnnpack) {
+  Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(2);
+  ASSERT_TRUE(pool.ok()) << pool.error().message;
+  compare(&*pool, "pose int8, xnnpack", 2.0, 0.05, 35.0);
+}
+
+// Repeated runs of the int8 stage with the live count going parts, 1, parts, 0, parts.
+void expect_no_allocation(const std::string& model, const engine::ops::xnn::ThreadPool* pool, const char* what) {
+  Result<engine::ModelFile> golden = engine::ModelFile::open(eg::testing::golden_path());
+  ASSERT_TRUE(golden.ok()) << golden.error().message;
+  Result<eg::testing::PoseNetwork> net = eg::testing::build_pose(kMaxParts, pool, model);
+  ASSERT_TRUE(net.ok()) << net.error().message;
+  Result<int> parts = eg::testing::load_pose_inputs(*golden, *net);
+  ASSERT_TRUE(parts.ok()) << parts.error().message;
+  int32_t& count = *net->graph.tensor(net->inputs.count).as<int32_t>();
+  const engine::Tensor inputs[] = {net->graph.tensor(net->inputs.crops), net->graph.tensor(net->inputs.geometry),
+                                   net->graph.tensor(net->inputs.classes)};
+  std::vector<std::vector<uint8_t>> frame;
+  for (const engine::Tensor& t : inputs) frame.emplace_back(t.as<uint8_t>(), t.as<uint8_t>() + t.bytes());
+  ASSERT_TRUE(net->graph.run().ok());  // warm-up
+  bool ok = true;
+  const long calls = malloc_counter::allocations_in([&] {
+    for (int n : {*parts, 1, *parts, 0, *parts}) {
+      for (size_t i = 0; i < frame.size(); ++i) std::memcpy(inputs[i].data, frame[i].data(), frame[i].size());
+      count = n;
+      ok = net->graph.run().ok() && ok;
+    }
+  });
+  EXPECT_TRUE(ok) << what;
+  EXPECT_EQ(calls, 0) << what;
+}
+
+TEST_F(PoseInt8, RepeatedRunsAllocateNothing) {
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
+  ASSERT_TRUE(quantized_);
+  expect_no_allocation(quantized_->path, nullptr, "pose int8, reference");
+  for (size_t threads : {1u, 2u}) {
+    Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(threads);
+    ASSERT_TRUE(pool.ok()) << pool.error().message;
+    expect_no_allocation(quantized_->path, &*pool, "pose int8, xnnpack");
+  }
+}
+
+}  // namespace
+}  // namespace dfgap::quantize
