@@ -9,7 +9,7 @@ target_link_libraries(dfgap-quantize PRIVATE dfgap_quantize CLI11::CLI11)
 
 # model_writer_test runs write_model_case.py (the Python reference writer, /usr/bin/python3).
 dfgap_test(quantize_test activation_observer_test.cc weight_quantization_test.cc model_writer_test.cc
-           int8_graph_test.cc)
+           int8_graph_test.cc part_frames_test.cc)
 target_link_libraries(quantize_test PRIVATE dfgap_quantize)
 
 # The pose stage quantized (calibrated on a fixture split's ground-truth parts) against the float

@@ -113,9 +113,13 @@ class PoseInt8 : public ::testing::Test {
   void compare(const engine::ops::xnn::ThreadPool* pool, const char* what, double max_deg, double max_t_m,
                double min_keypoint_db) {
     ASSERT_TRUE(quantized_);
+    compare_model(quantized_->path, pool, what, max_deg, max_t_m, min_keypoint_db);
+  }
+  void compare_model(const std::string& model, const engine::ops::xnn::ThreadPool* pool, const char* what,
+                     double max_deg, double max_t_m, double min_keypoint_db) {
     Result<eg::testing::PoseNetwork> f = eg::testing::build_pose(kMaxParts, pool);
     ASSERT_TRUE(f.ok()) << f.error().message;
-    Result<eg::testing::PoseNetwork> q = eg::testing::build_pose(kMaxParts, pool, quantized_->path);
+    Result<eg::testing::PoseNetwork> q = eg::testing::build_pose(kMaxParts, pool, model);
     ASSERT_TRUE(q.ok()) << q.error().message;
     Result<int> parts = eg::testing::load_pose_inputs(*golden_, *f);
     ASSERT_TRUE(parts.ok()) << parts.error().message;
@@ -169,6 +173,15 @@ TEST_F(PoseInt8, CloseToFloatOnTheGoldenCropsWithXnnpack) {
   Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(2);
   ASSERT_TRUE(pool.ok()) << pool.error().message;
   compare(&*pool, "pose int8, xnnpack", 2.0, 0.05, 35.0);
+}
+
+// The committed int8 model (deploy/quantize.sh: 16 calibration views) loads and poses the
+// golden crops close to float too.
+TEST_F(PoseInt8, TheShippedInt8ModelIsCloseToFloat) {
+  const std::string model = ts::source_dir() + "/model/weights/dfgap-edge-int8.dfgap";
+  Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(2);
+  ASSERT_TRUE(pool.ok()) << pool.error().message;
+  compare_model(model, &*pool, "shipped int8 model, xnnpack", 2.0, 0.05, 35.0);
 }
 
 // Repeated runs of the int8 stage with the live count going parts, 1, parts, 0, parts.
