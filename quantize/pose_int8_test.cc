@@ -184,6 +184,54 @@ TEST_F(PoseInt8, TheShippedInt8ModelIsCloseToFloat) {
   compare_model(model, &*pool, "shipped int8 model, xnnpack", 2.0, 0.05, 35.0);
 }
 
+// Through the crop step on the fixture splits' ground-truth parts (views the calibration did not
+// see): the rotation angle and translation shift between the int8 and the float stage per part.
+// Measured over 12 parts: rotation median 0.95, worst 8.7 deg; translation median 1.4 cm, worst
+// 38 cm. Keeping one group float at a time (the ViT blocks, the patch embedding, the geometry
+// MLP, the keypoint or depth head, the x / y / t branches) leaves the worst part at 8.3-8.8 deg;
+// the keypoint encoding's w_sh float: 4.5 deg, w_sh and enc_proj: 2.7 deg.
+TEST_F(PoseInt8, CloseToFloatOnTheFixtureViewsParts) {
+  ASSERT_TRUE(quantized_);
+  std::vector<double> angles, shifts;
+  for (const char* s : {"/tests/fixtures/tiny/test-seen", "/tests/fixtures/tiny/test-unseen"}) {
+    Result<PartFrames> frames = ground_truth_part_frames(ts::source_dir() + s, kMaxParts, 8);
+    ASSERT_TRUE(frames.ok()) << frames.error().message;
+    Result<PoseNetwork> f = build_pose_network(shipped(), nullptr, frames->camera, kMaxParts);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    Result<PoseNetwork> q = build_pose_network(quantized_->path, nullptr, frames->camera, kMaxParts, true);
+    ASSERT_TRUE(q.ok()) << q.error().message;
+    for (const PartFrame& frame : frames->frames) {
+      ASSERT_TRUE(feed_part_frame(*f, frame).ok());
+      ASSERT_TRUE(feed_part_frame(*q, frame).ok());
+      ASSERT_TRUE(f->graph.run().ok());
+      ASSERT_TRUE(q->graph.run().ok());
+      const int parts = *f->graph.tensor(f->crops.count).as<const int32_t>();
+      ASSERT_EQ(parts, *q->graph.tensor(q->crops.count).as<const int32_t>());
+      const float* rf = f->graph.tensor(f->pose.rotation).as<const float>();
+      const float* rq = q->graph.tensor(q->pose.rotation).as<const float>();
+      const float* tf = f->graph.tensor(f->pose.translation).as<const float>();
+      const float* tq = q->graph.tensor(q->pose.translation).as<const float>();
+      for (int p = 0; p < parts; ++p) {
+        angles.push_back(angle_deg(rq + 9 * p, rf + 9 * p));
+        shifts.push_back(std::hypot(tq[3 * p] - tf[3 * p], tq[3 * p + 1] - tf[3 * p + 1], tq[3 * p + 2] - tf[3 * p + 2]));
+      }
+    }
+  }
+  ASSERT_GE(angles.size(), 4u);
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double worst = *std::max_element(angles.begin(), angles.end());
+  const double worst_t = *std::max_element(shifts.begin(), shifts.end());
+  std::printf("pose int8 vs float over %zu fixture parts: rotation median %.3f, worst %.3f deg; translation median "
+              "%.4f, worst %.4f m\n",
+              angles.size(), median(angles), worst, median(shifts), worst_t);
+  EXPECT_LE(median(angles), 1.5);
+  EXPECT_LE(worst, 12.0);
+  EXPECT_LE(median(shifts), 0.03);
+}
+
 // Repeated runs of the int8 stage with the live count going parts, 1, parts, 0, parts.
 void expect_no_allocation(const std::string& model, const engine::ops::xnn::ThreadPool* pool, const char* what) {
   Result<engine::ModelFile> golden = engine::ModelFile::open(eg::testing::golden_path());
