@@ -1,6 +1,6 @@
 # The DFGAP graph assembled from the engine's pieces: weights by state_dict name, batch norms
 # folded at setup, one planned arena, the reference kernels per step.
-add_library(dfgap_engine_graph graph.cc layers.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc
+add_library(dfgap_engine_graph graph.cc layers.cc int8_layer.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc
             live_rows.cc roi_pool.cc box_head.cc mask_head.cc part_masks.cc
             live_parts.cc live_layers.cc vit.cc pose.cc part_crops.cc)
 target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_engine_xnnpack dfgap_detect
@@ -42,3 +42,6 @@ dfgap_graph_test(engine_graph_no_allocation_test no_allocation_test.cc)
 dfgap_graph_test(engine_graph_pose_test pose_test.cc)
 target_link_libraries(engine_graph_pose_test PRIVATE dfgap_dataset)
 dfgap_graph_test(engine_graph_pose_no_allocation_test pose_no_allocation_test.cc)
+# The pose stage's int8 live operators against the reference kernels.
+dfgap_test(engine_graph_live_parts_test live_parts_test.cc)
+target_link_libraries(engine_graph_live_parts_test PRIVATE dfgap_engine_graph)

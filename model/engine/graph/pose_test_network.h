@@ -21,7 +21,8 @@ struct PoseNetwork {
 
 // Every output kept alive to the end of the graph; xnnpack: the ViT's patch embedding and every
 // linear of the stage on XNNPACK on that pool (null: all on the reference kernels). model: the
-// shipped model when empty (the benchmark passes its paper-size one).
+// model file (empty: the shipped float model; the benchmark passes its paper-size one, the
+// quantizer's tests an int8 one).
 Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack = nullptr,
                                const std::string& model = {});
 
