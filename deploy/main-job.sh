@@ -10,7 +10,7 @@ cd "$root"
 bash deploy/setup.sh
 
 fixture=tests/fixtures/tiny
-model=${DFGAP_MODEL:-model/weights/dfgap-edge.dfgap}
+model=${DFGAP_MODEL:-model/weights/dfgap-edge-int8.dfgap}
 out=${1:-out/main-job}
 rm -rf "$out"
 mkdir -p "$out"

@@ -13,7 +13,39 @@ mkdir -p "$out"
 build/quantize/dfgap-quantize --model model/weights/dfgap-edge.dfgap --calibration model/weights/calibration \
   --frames 16 --sqnr-frames 4 --method mse --min-sqnr-db 20 --threads 2 \
   --out model/weights/dfgap-edge-int8.dfgap --report "$out/report.json"
+
+# Float and int8 side by side through the application's replay, scored by the evaluator: every
+# 5th view of the synthetic test splits (100 each; generated here if missing, ~2 minutes), at a
+# score threshold of 0.01, since the shipped model scores every detection below its configured
+# 0.05 and would find nothing to compare (docs/results.md).
+data=${DFGAP_DATA:-data/gapart-synth}
+[ -f "$data/test-unseen/index.txt" ] || build/dataset/synth/dfgap-synth generate --out "$data" --splits test-seen test-unseen
+splits=()
+for split in test-seen test-unseen; do
+  sub="$out/views/$split"
+  rm -rf "$sub" && mkdir -p "$sub"
+  awk 'NR % 5 == 1' "$data/$split/index.txt" > "$sub/index.txt"
+  src=$(realpath "$data/$split")
+  for d in rgb depth segmentation metafile bbox; do mkdir -p "$sub/$d"; done
+  while read -r v; do  # the chosen views' files, linked (the readers list a split's folders)
+    ln -s "$src/rgb/$v.png" "$sub/rgb/" && ln -s "$src/depth/$v.npz" "$sub/depth/"
+    ln -s "$src/segmentation/$v.npz" "$sub/segmentation/"
+    ln -s "$src/metafile/$v.json" "$sub/metafile/" && ln -s "$src/bbox/$v.json" "$sub/bbox/"
+  done < "$sub/index.txt"
+  splits+=("$sub")
+done
+printf '[model]\nscore_threshold = 0.01\n[log]\nlevel = "warn"\n' > "$out/eval.toml"
+for kind in float int8; do
+  model=model/weights/dfgap-edge.dfgap
+  [ "$kind" = int8 ] && model=model/weights/dfgap-edge-int8.dfgap
+  rm -rf "$out/$kind"
+  build/app/edge/dfgap-edge replay --config "$out/eval.toml" --model "$model" --no-overlays --no-modbus \
+    "${splits[@]}" --out "$out/$kind"
+  build/eval/dfgap-eval --gt "${splits[0]}" --gt "${splits[1]}" --predictions "$out/$kind/predictions.jsonl" \
+    --json "$out/$kind/report.json" --markdown "$out/$kind/report.md"
+done
 /usr/bin/python3 quantize/quantization_report.py --quantize "$out/report.json" \
+  --float-eval "$out/float/report.json" --int8-eval "$out/int8/report.json" \
   --command "bash deploy/quantize.sh" > "$out/quantization.md"
 mv "$out/quantization.md" docs/quantization.md
 echo "quantize: model/weights/dfgap-edge-int8.dfgap, docs/quantization.md"

@@ -23,7 +23,7 @@ namespace dfgap::edge {
 enum class TriggerMode { kFreeRun, kGpio, kModbus };
 
 struct ModelConfig {
-  std::filesystem::path path = "model/weights/dfgap-edge.dfgap";
+  std::filesystem::path path = "model/weights/dfgap-edge-int8.dfgap";
   int threads = 1;                        // XNNPACK's pool; 0: every step on the reference kernels
   std::optional<double> score_threshold;  // replaces the model's seg.score_threshold
   int max_parts = 16;                     // part masks (and poses) per frame, 1..16

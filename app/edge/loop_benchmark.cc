@@ -53,7 +53,7 @@ std::vector<cv::Mat> fixture_views() {
 
 EdgeConfig bench_config() {
   EdgeConfig c = default_config();
-  c.model.path = source_dir() / "model/weights/dfgap-edge.dfgap";
+  c.model.path = source_dir() / "model/weights/dfgap-edge-int8.dfgap";
   c.model.score_threshold = 0.01;  // 16 part masks and poses a frame: the worst case the arena holds
   c.model.threads = g_threads;
   c.log.stats_interval_s = 0;

@@ -72,7 +72,7 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
   ASSERT_TRUE(src.ok()) << src.error().message;
 
   EdgeConfig config = default_config();
-  config.model.path = source_dir() / "model/weights/dfgap-edge.dfgap";
+  config.model.path = source_dir() / "model/weights/dfgap-edge-int8.dfgap";
   config.model.score_threshold = 0.01;  // every part mask and pose computed (the shipped model scores below 0.05)
   config.model.threads = 2;
   config.log.stats_interval_s = 0;
