@@ -9,7 +9,8 @@ add_library(dfgap_edge area_resize.cc log.cc slot_pipeline.cc perception.cc publ
 target_link_libraries(dfgap_edge PUBLIC dfgap_edge_config dfgap_engine_graph dfgap_part_record dfgap_eval
                       dfgap_overlay spdlog::spdlog)
 
-add_executable(dfgap-edge edge_main.cc run_command.cc replay_command.cc record_command.cc check_config_command.cc)
+add_executable(dfgap-edge edge_main.cc run_command.cc replay_command.cc record_command.cc check_config_command.cc
+               command_setup.cc)
 target_link_libraries(dfgap-edge PRIVATE dfgap_edge CLI11::CLI11)
 
 dfgap_test(edge_config_test config_test.cc)

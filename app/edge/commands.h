@@ -7,12 +7,18 @@
 #include <string>
 #include <vector>
 
+#include "app/edge/config.h"
+
 namespace dfgap::edge {
 
 struct CommonArgs {
   std::filesystem::path config;  // empty: the defaults
   std::string log_level;         // empty: the configuration's
 };
+
+// The configuration a subcommand runs with (the defaults, or the file) and logging set up at its
+// level or --log-level's; nothing, with the error already on stderr, when either is refused.
+std::optional<EdgeConfig> configure(const CommonArgs& common);
 
 int run_command(const CommonArgs& common);
 

@@ -12,17 +12,9 @@
 namespace dfgap::edge {
 
 int record_command(const RecordArgs& args) {
-  Result<EdgeConfig> loaded = args.common.config.empty() ? Result<EdgeConfig>(default_config())
-                                                         : load_config(args.common.config);
-  if (!loaded) {
-    std::fprintf(stderr, "%s\n", loaded.error().message.c_str());
-    return 2;
-  }
-  EdgeConfig config = *loaded;
-  if (Status s = setup_logging(args.common.log_level.empty() ? config.log.level : args.common.log_level); !s) {
-    std::fprintf(stderr, "%s\n", s.error().message.c_str());
-    return 2;
-  }
+  std::optional<EdgeConfig> configured = configure(args.common);
+  if (!configured) return 2;
+  EdgeConfig config = *configured;
   std::atomic<bool> stop{false};
   install_stop_signals(stop);
   camera::SourceOptions so = config.camera.options;

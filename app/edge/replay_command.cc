@@ -61,17 +61,9 @@ Result<std::vector<std::string>> read_names(const std::filesystem::path& path) {
 }  // namespace
 
 int replay_command(const ReplayArgs& args) {
-  Result<EdgeConfig> loaded = args.common.config.empty() ? Result<EdgeConfig>(default_config())
-                                                         : load_config(args.common.config);
-  if (!loaded) {
-    std::fprintf(stderr, "%s\n", loaded.error().message.c_str());
-    return 2;
-  }
-  EdgeConfig config = *loaded;
-  if (Status s = setup_logging(args.common.log_level.empty() ? config.log.level : args.common.log_level); !s) {
-    std::fprintf(stderr, "%s\n", s.error().message.c_str());
-    return 2;
-  }
+  std::optional<EdgeConfig> configured = configure(args.common);
+  if (!configured) return 2;
+  EdgeConfig config = *configured;
   cv::setNumThreads(0);  // OpenCV's TBB scheduler allocates now and then (hal/camera/rgb_conversion.h)
   config.modbus.tcp_enabled = config.modbus.tcp_enabled && args.modbus;
   if (!args.model.empty()) config.model.path = args.model;

@@ -19,16 +19,9 @@
 namespace dfgap::edge {
 
 int run_command(const CommonArgs& common) {
-  Result<EdgeConfig> loaded = common.config.empty() ? Result<EdgeConfig>(default_config()) : load_config(common.config);
-  if (!loaded) {
-    std::fprintf(stderr, "%s\n", loaded.error().message.c_str());
-    return 2;
-  }
-  const EdgeConfig& config = *loaded;
-  if (Status s = setup_logging(common.log_level.empty() ? config.log.level : common.log_level); !s) {
-    std::fprintf(stderr, "%s\n", s.error().message.c_str());
-    return 2;
-  }
+  std::optional<EdgeConfig> configured = configure(common);
+  if (!configured) return 2;
+  const EdgeConfig& config = *configured;
   cv::setNumThreads(0);  // OpenCV's TBB scheduler allocates now and then (hal/camera/rgb_conversion.h)
   std::atomic<bool> stop{false};
   install_stop_signals(stop);
