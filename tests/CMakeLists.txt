@@ -70,3 +70,15 @@ add_test(NAME hil_camera_libcamera
                  --copy ${LIBCAMERA_LIBDIR}/libcamera/vimc_ipa_proxy --copy /usr/share/libcamera/ipa/vimc/vimc.conf
                  $<TARGET_FILE:dfgap-camera-check>)
 set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
+
+# dfgap-edge run on the real dependencies in the emulated machine: vivid streaming into the shipped
+# int8 model, gpio-sim lines, mbpoll as the PLC. app_gpio_trigger: one frame per accepted trigger
+# edge and none without, the BUSY / READY / RESULT_VALID lines. app_camera_lost: vivid unbound
+# while streaming (the service keeps serving and shows the fault: ERROR_CODE 1, the error line,
+# not ONLINE, not READY), then bound again (reopened in the same process, a trigger gives a frame).
+foreach(edge_hil_test app_gpio_trigger app_camera_lost)
+  add_test(NAME hil_${edge_hil_test}
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh ${edge_hil_test}
+                   --copy ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge-int8.dfgap $<TARGET_FILE:dfgap-edge> mbpoll)
+  set_tests_properties(hil_${edge_hil_test} PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
+endforeach()

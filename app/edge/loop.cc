@@ -81,19 +81,27 @@ void EdgeLoop::capture_thread(const std::atomic<bool>& stop) {
     if (g == camera::Grab::kEnd) break;
     uint64_t held = 0;
     if (g == camera::Grab::kTimeout) {
-      if (repeats_.should_log(Event::kCameraTimeout, held))
+      // While lost the PLC's CLEAR_ERROR does not make the camera come back: the error returns
+      // (docs/modbus.md). A timeout then is the reopen's back-off, not news worth a line.
+      if (lost) {
+        if (plc_.status().error_code == uint16_t(plc::ErrorCode::kNone)) plc_.set_error(plc::ErrorCode::kCameraLost);
+      } else if (repeats_.should_log(Event::kCameraTimeout, held)) {
         spdlog::warn("camera: no frame within {} ms ({} more since the last report)", options_.frame_timeout_ms, held);
+      }
       continue;
     }
     if (g == camera::Grab::kLost) {
-      spdlog::error("camera: {} lost; reopening", source_.description());
+      spdlog::error("camera: {} lost; not online, error 1 (camera lost) until it is back; reopening",
+                    source_.description());
       plc_.set_error(plc::ErrorCode::kCameraLost);
+      plc_.set_online(false);
       lost = true;
       continue;
     }
     if (lost) {
-      spdlog::info("camera: {} back", source_.description());
+      spdlog::info("camera: {} back; online", source_.description());
       if (plc_.status().error_code == uint16_t(plc::ErrorCode::kCameraLost)) plc_.set_error(plc::ErrorCode::kNone);
+      plc_.set_online(true);
       lost = false;
     }
     const int64_t t_got = monotonic_ns();

@@ -165,7 +165,7 @@ void PlcHandshake::abort_trigger(ErrorCode why) {
 
 void PlcHandshake::set_online(bool online) {
   std::lock_guard lock(mu_);
-  online_ = online;
+  online_ = online && !safe_;  // go_safe() is final: a camera coming back late does not undo it
   refresh_status_locked();
 }
 

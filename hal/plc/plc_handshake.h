@@ -66,7 +66,7 @@ class PlcHandshake {
   void publish(const ResultSnapshot& snapshot);
   std::optional<uint32_t> wait_trigger(std::chrono::milliseconds timeout);
   void abort_trigger(ErrorCode why);  // the accepted trigger will get no result
-  void set_online(bool online);
+  void set_online(bool online);  // after go_safe(): stays offline
   void set_error(ErrorCode code);
   // The diagnostics block (reg::kFramesProcessed ..). Never waits for the publisher.
   void set_diagnostics(const LoopDiagnostics& d);

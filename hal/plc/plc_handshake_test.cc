@@ -239,6 +239,8 @@ TEST(PlcHandshake, SafeStateDropsReadyAndResultAndStaysSo) {
   std::this_thread::sleep_for(milliseconds(100));
   EXPECT_EQ(word(*p, reg::kStatus) & (kStReady | kStResultValid), 0);
   EXPECT_EQ(u32(*p, reg::kResultId), 1u);
+  p->set_online(true);  // e.g. the camera coming back while the service stops
+  EXPECT_EQ(word(*p, reg::kStatus) & (kStReady | kStOnline), 0);
 }
 
 TEST(PlcHandshake, ConfigIsValidated) {

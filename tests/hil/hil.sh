@@ -7,7 +7,9 @@
 #
 # BINARY files (and the shared libraries ldd names for them) are copied into the guest's
 # /hil/bin; a --copy PATH (a file, or a shared object or program whose libraries come along) goes
-# to the same path in the guest (libcamera's IPA modules and their data). Every module lives in
+# to the same path in the guest (libcamera's IPA modules and their data, a model file), and the
+# guest's /hil/copied lists those paths, one a line. Guest tests share helpers from guest/lib/
+# (in the guest: /hil/tests/lib/). Every module lives in
 # the guest's /lib/modules/<version> with a modules.dep, so guest tests load what they need with
 # modprobe (and can rmmod and modprobe again). Exit status: 0 PASS, 1 FAIL, 77 when this machine
 # cannot run it at all (printed). Slow inputs are built once and cached by content hash under
@@ -153,6 +155,8 @@ run=$(mktemp -d)
 trap 'rm -rf "$run"' EXIT
 mkdir -p "$run/root/hil/bin" "$run/root/hil/tests"
 cp "$here"/guest/*.sh "$run/root/hil/tests/"
+cp -r "$here/guest/lib" "$run/root/hil/tests/lib"
+: > "$run/root/hil/copied"
 libs=""
 with_libraries() {  # FILE: its shared libraries go into the guest at their paths
   ldd "$1" >/dev/null 2>&1 || return 0  # not dynamic
@@ -165,6 +169,7 @@ while [ $# -gt 0 ]; do
     [ -e "$src" ] || fail "--copy: no $src"
     mkdir -p "$run/root$(dirname "$src")"
     cp -L "$src" "$run/root$src"
+    echo "$src" >> "$run/root/hil/copied"
     with_libraries "$src"
     continue
   fi

@@ -2,41 +2,9 @@
 # The sim side makes trigger edges (pull-up / pull-down on the input) and reads the outputs;
 # mbpoll reads and acknowledges over Modbus TCP on the guest's loopback. Prints HIL-MEASURE lines.
 set -eu
-modprobe gpio-sim  # and what it needs: configfs, irq_sim
-cfg=/sys/kernel/config
-mount -t configfs none "$cfg"
-d=$cfg/gpio-sim/dfgap
-mkdir "$d" "$d/bank0"
-echo 8 > "$d/bank0/num_lines"
-i=0
-for name in dfgap-trigger dfgap-ready dfgap-busy dfgap-valid dfgap-error; do
-  mkdir "$d/bank0/line$i"
-  echo "$name" > "$d/bank0/line$i/name"
-  i=$((i + 1))
-done
-echo 1 > "$d/live"
-chip=$(cat "$d/bank0/chip_name")
-sim=/sys/devices/platform/$(cat "$d/dev_name")/$chip
-TRIGGER=0 READY=1 BUSY=2 VALID=3 ERROR=4
-
-pull() { echo "$2" > "$sim/sim_gpio$1/pull"; }
-value() { cat "$sim/sim_gpio$1/value"; }
-ms() { awk '{ printf "%d", $1 * 1000 }' /proc/uptime; }
-# wait_for LINE VALUE [TIMEOUT_MS]: until the output reads VALUE; fails the test otherwise. The
-# timeouts are generous: under emulation on a loaded host, a poll of a line can take 100 ms.
-wait_for() {
-  limit=$(( $(ms) + ${3:-30000} ))
-  while [ "$(value "$1")" != "$2" ]; do
-    [ "$(ms)" -lt "$limit" ] || { echo "line $1 did not become $2"; return 1; }
-  done
-}
-expect() { [ "$(value "$1")" = "$2" ] || { echo "line $1 is $(value "$1"), expected $2"; return 1; }; }
-# The PLC's acknowledge: RESULT_ACK up (with TRIGGER_ENABLE), then down again for the next one.
-ack() {
-  mbpoll -m tcp -p 1502 -0 -1 -r 0 127.0.0.1 5 > /dev/null
-  mbpoll -m tcp -p 1502 -0 -1 -r 0 127.0.0.1 1 > /dev/null
-}
-mb() { mbpoll -m tcp -p 1502 -0 -1 "$@" 127.0.0.1 | sed -n 's/^\[\([0-9]*\)\]:[[:space:]]*\([-0-9]*\).*/\1=\2/p' | tr '\n' ' '; }
+. /hil/tests/lib/gpio_sim.sh
+make_sim_chip
+. /hil/tests/lib/modbus.sh
 start_demo() {
   hil/bin/dfgap-plc-demo --port 1502 --gpio-chip "$chip" --trigger-line dfgap-trigger --ready-line dfgap-ready \
     --busy-line dfgap-busy --valid-line dfgap-valid --error-line dfgap-error --trigger-enabled "$@" \

@@ -1,0 +1,130 @@
+# Guest test (tests/hil/hil.sh app_camera_lost): the camera goes away under `dfgap-edge run` and
+# comes back. vivid streams 320x180 YUYV into the service (GPIO trigger mode, so that the model
+# runs only when asked: the camera streams all along); then the driver is unbound (what a USB
+# disconnect does). What docs/application.md and docs/modbus.md ask: the service keeps running
+# and serving Modbus, logs the loss naming the camera, shows it to the PLC (ERROR_CODE 1, ERROR
+# and the error line up, ONLINE and READY down, a trigger refused and counted as missed); the
+# PLC's CLEAR_ERROR does not hide a camera still gone; when the driver is bound again the same
+# process reopens it, clears the error, is READY again and a trigger gives a frame. Then SIGTERM:
+# exit 0. Prints HIL-MEASURE lines.
+set -eu
+. /hil/tests/lib/gpio_sim.sh
+. /hil/tests/lib/modbus.sh
+make_sim_chip
+modprobe vivid n_devs=1 node_types=0x1  # one capture node, /dev/video0, webcam input
+[ -c /dev/video0 ] || { echo "no /dev/video0 after modprobe vivid"; exit 1; }
+model=$(grep '\.dfgap$' /hil/copied | head -1)
+[ -f "$model" ] || { echo "no model file among the copied ones: $(cat /hil/copied)"; exit 1; }
+for line in $TRIGGER $READY $BUSY $VALID $ERROR; do pull "$line" pull-down; done
+
+cat > /tmp/edge.toml <<TOML
+[model]
+path = "$model"
+[camera]
+source = "v4l2:/dev/video0"
+width = 320
+height = 180
+format = "YUYV"
+fps = 10
+[trigger]
+mode = "gpio"
+timeout_ms = 20000
+[modbus]
+port = $mb_port
+trigger_enabled_at_start = true
+latch_results = false
+[gpio]
+chip = "$chip"
+trigger_line = "dfgap-trigger"
+ready_line = "dfgap-ready"
+busy_line = "dfgap-busy"
+valid_line = "dfgap-valid"
+error_line = "dfgap-error"
+TOML
+
+dfgap-edge run -c /tmp/edge.toml > /tmp/edge.log 2>&1 &
+edge=$!
+show_log() { echo "---- dfgap-edge log"; cat /tmp/edge.log; echo "----"; }
+trap show_log EXIT
+alive() { kill -0 "$edge" 2>/dev/null || { echo "dfgap-edge exited"; exit 1; }; }
+limit=$(( $(ms) + 120000 ))
+until grep -q "online: trigger gpio" /tmp/edge.log; do
+  alive
+  [ "$(ms)" -lt "$limit" ] || { echo "dfgap-edge not online after 120 s"; exit 1; }
+  sleep 0.2
+done
+wait_for $READY 1
+expect $ERROR 0
+online=128 missed=16 error=32
+status() { mb -r 10 -c 1 | sed 's/^10=//; s/ $//'; }
+[ $(( $(status) & online )) != 0 ]
+
+echo "-- vivid unbound while streaming"
+t_gone=$(ms)
+echo vivid.0 > /sys/bus/platform/drivers/vivid/unbind
+wait_for $ERROR 1
+t_error=$(ms)
+expect $READY 0
+alive
+echo "HIL-MEASURE camera unbound -> error line $((t_error - t_gone)) ms"
+grep "lost" /tmp/edge.log
+grep -q "error camera: /dev/video0.*vivid.* lost" /tmp/edge.log || { echo "the loss is not logged naming the camera"; exit 1; }
+[ "$(mb -r 11 -c 1)" = "11=1 " ]  # ERROR_CODE 1: camera lost
+st=$(status)
+echo "status word: $st"
+[ $((st & online)) = 0 ] || { echo "ONLINE with the camera gone"; exit 1; }
+[ $((st & error)) != 0 ]
+beat=$(mb -r 12 -c 1)
+sleep 1
+[ "$(mb -r 12 -c 1)" != "$beat" ] || { echo "heartbeat stopped"; exit 1; }  # the service is alive
+
+echo "-- a trigger while the camera is gone: refused, counted, no frame"
+pull $TRIGGER pull-up
+sleep 1
+expect $BUSY 0
+[ "$(mb_u32 16)" = 0 ]    # TRIGGER_ID: none accepted
+[ "$(mb_u32 18)" = 1 ]    # MISSED_TRIGGERS
+[ "$(mb_u32 22)" = 0 ]    # FRAMES_PROCESSED
+pull $TRIGGER pull-down
+
+echo "-- CLEAR_ERROR while still gone: the error comes back"
+mb_write 9; mb_write 1    # CLEAR_ERROR up with TRIGGER_ENABLE, then down
+limit=$(( $(ms) + 10000 ))
+until st=$(status); [ $((st & missed)) = 0 ] && [ "$(mb -r 11 -c 1)" = "11=1 " ]; do
+  [ "$(ms)" -lt "$limit" ] || { echo "after CLEAR_ERROR: status $st, $(mb -r 11 -c 1)"; exit 1; }
+  sleep 0.2
+done
+expect $ERROR 1
+expect $READY 0
+
+echo "-- vivid bound again: the same process reopens it"
+t_back=$(ms)
+echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
+wait_for $ERROR 0 60000
+wait_for $READY 1
+t_ready=$(ms)
+echo "HIL-MEASURE camera bound again -> error cleared and READY $((t_ready - t_back)) ms"
+[ "$(mb -r 11 -c 1)" = "11=0 " ]
+[ $(( $(status) & online )) != 0 ]
+grep -q "camera: /dev/video0.* back; online" /tmp/edge.log
+
+echo "-- a trigger after the return: one frame"
+t_edge=$(ms)
+pull $TRIGGER pull-up
+wait_for $BUSY 1
+wait_for $VALID 1 60000
+echo "HIL-MEASURE trigger -> result-valid $(( $(ms) - t_edge )) ms after the camera's return"
+[ "$(mb_u32 16)" = 1 ]
+[ "$(mb_u32 34)" = 1 ]    # RESULT_TRIGGER_ID
+[ "$(mb_u32 22)" = 1 ]
+
+kill -TERM "$edge"
+rc=0
+wait "$edge" || rc=$?
+[ "$rc" = 0 ] || { echo "dfgap-edge exit $rc"; exit 1; }
+expect $READY 0
+expect $ERROR 0
+trap - EXIT
+show_log
+grep -q "stopped by signal: frames 1 (captured [0-9]*, dropped [0-9]*, failed 0), parts [0-9]*, triggers 1 (timed out 0)" /tmp/edge.log
+echo "app_camera_lost: all checks passed"
