@@ -81,6 +81,8 @@ wait_for $VALID 1 60000
 t_valid=$(ms)
 expect $BUSY 0
 expect $READY 0           # latched until the PLC acknowledges
+expect $ERROR 0
+[ "$(mb -r 11 -c 1)" = "11=0 " ]  # ERROR_CODE
 echo "HIL-MEASURE gpio trigger edge -> busy $((t_busy - t_edge)) ms, -> result-valid $((t_valid - t_edge)) ms (one int8 frame under emulation)"
 [ "$(mb_u32 16)" = 1 ]    # TRIGGER_ID
 [ "$(mb_u32 32)" = 1 ]    # RESULT_ID
