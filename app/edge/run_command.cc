@@ -85,8 +85,8 @@ int run_command(const CommonArgs& common) {
                                      : config.trigger.mode == TriggerMode::kGpio  ? "gpio"
                                                                                    : "modbus");
   // A cell wired by GPIO alone has no PLC to write TRIGGER_ENABLE: its edges would be ignored.
-  if (config.trigger.mode != TriggerMode::kFreeRun && !config.modbus.handshake.trigger_enabled_at_start)
-    spdlog::warn("triggers are ignored until the PLC sets TRIGGER_ENABLE (CONTROL bit 0); "
+  if (config.trigger.mode == TriggerMode::kGpio && !config.modbus.handshake.trigger_enabled_at_start)
+    spdlog::warn("gpio triggers are ignored until a PLC sets TRIGGER_ENABLE over Modbus (CONTROL bit 0); "
                  "modbus.trigger_enabled_at_start = true enables them from the start");
   const Status ran = loop.run(stop);
   hs.go_safe();
