@@ -2,6 +2,7 @@
 
     /usr/bin/python3 -m dfgap.ablate --table 3|4|5 --data data/gapart-synth --runs runs/ablations
         [--stop-after 1500] [--control-seg CKPT] [--control-pose CKPT] [--threads 2]
+        [--seg-set train.lr=0.0005 --seg-iterations 10000]
 
 Table 3: the mixture probability model on / off (segmentation AP). Table 4: self-supervised
 keypoints (K.P), keypoint depth (D.E) and spherical-harmonic encoding (S.H.E) on / off; with
@@ -13,7 +14,9 @@ that segmentation quality does not mix into them.
 Every variant trains with the edge config's full schedule and stops at --stop-after: variants are
 compared at the same point of the same schedule, the "all on" control included (a shipped run
 started with --snapshot-at N on the same schedule can stand in for it: --control-seg /
---control-pose). Each step is skipped when its output exists, so an interrupted call
+--control-pose). --seg-set / --seg-iterations give the segmentation variants the schedule of a
+shipped run that changed the config's (its train.lr, its --iterations), so that its snapshot is
+a fair control. Each step is skipped when its output exists, so an interrupted call
 resumes where it stopped (training itself resumes from its checkpoint).
 """
 
@@ -63,6 +66,11 @@ def variant_checkpoint(args, name: str, stage: str, overrides: List[str]) -> str
     cmd = [sys.executable, "-m", "dfgap.train", "--stage", stage, "--config", "edge",
            "--train", os.path.join(args.data, "train"), "--out", out, "--quiet",
            "--threads", str(args.threads), "--stop-after", str(args.stop_after)] + batch
+    if stage == "seg":
+        for o in args.seg_set:
+            cmd += ["--set", o]
+        if args.seg_iterations:
+            cmd += ["--iterations", str(args.seg_iterations)]
     for o in overrides:
         cmd += ["--set", o]
     os.makedirs(out, exist_ok=True)
@@ -103,8 +111,15 @@ def _fmt(v: Optional[float]) -> str:
     return "-" if v is None else f"{v:.2f}"
 
 
-def table_markdown(table: int, rows: List, results: Dict[str, Dict], stop_after: int) -> str:
-    lines = [f"Trained {stop_after} iterations of the edge schedule each; test-seen / test-unseen."]
+def schedule_text(args, table: int) -> str:
+    if table != 3 or not (args.seg_set or args.seg_iterations):
+        return "the edge schedule"
+    changes = list(args.seg_set) + ([f"train.iterations={args.seg_iterations}"] if args.seg_iterations else [])
+    return "the edge schedule with " + ", ".join(f"`{c}`" for c in changes)
+
+
+def table_markdown(table: int, rows: List, results: Dict[str, Dict], stop_after: int, schedule: str) -> str:
+    lines = [f"Trained {stop_after} iterations of {schedule} each; test-seen / test-unseen."]
     if table == 3:
         lines += ["", "| Variant | Seen AP | Seen AP50 | Unseen AP | Unseen AP50 |", "|---|---:|---:|---:|---:|"]
         for name, _, _, label in rows:
@@ -131,6 +146,9 @@ def main(argv=None) -> int:
     ap.add_argument("--control-seg", help="checkpoint of the shipped seg run at --stop-after")
     ap.add_argument("--control-pose", help="checkpoint of the shipped pose run at --stop-after")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--seg-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="config override for the segmentation variants (as dfgap.train --set)")
+    ap.add_argument("--seg-iterations", type=int, help="schedule length of the segmentation variants")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
     args.runs = os.path.abspath(args.runs)
     args.data = os.path.abspath(args.data)
@@ -141,7 +159,7 @@ def main(argv=None) -> int:
             for name, stage, overrides, _ in TABLES[table]:
                 ckpt = variant_checkpoint(args, name, stage, overrides)
                 results[name] = score(args, name, stage, ckpt)
-            md = table_markdown(table, TABLES[table], results, args.stop_after)
+            md = table_markdown(table, TABLES[table], results, args.stop_after, schedule_text(args, table))
             path = os.path.join(args.runs, f"table{table}.md")
             with open(path, "w") as f:
                 f.write(md)
