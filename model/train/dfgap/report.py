@@ -43,8 +43,11 @@ def rel(path: str) -> str:
 
 def predictions(args, split: str, log: str, gt_masks: bool = False) -> str:
     """The full pipeline's predictions, or with gt_masks the pose stage alone on the ground-truth
-    parts (its errors do not depend on what segmentation found)."""
-    out = os.path.join(args.work, f"{split}{'-gt-masks' if gt_masks else ''}.jsonl")
+    parts (its errors do not depend on what segmentation found). They are kept under the model
+    file's digest: predicting the three splits takes most of the report's hour on 2 cores, so a
+    second report of the same model (new ablation tables) reuses them, and another model can never
+    be scored with a previous model's predictions."""
+    out = os.path.join(args.predictions, f"{split}{'-gt-masks' if gt_masks else ''}.jsonl")
     if not os.path.exists(out):
         sh([sys.executable, "-m", "dfgap.predict", "--model", args.model, "--split",
             os.path.join(args.data, split), "--out", out, "--threads", str(args.threads)]
@@ -104,6 +107,8 @@ def main(argv=None) -> int:
         with read_model(args.model) as m:
             meta, cfg = m.meta, m.config
         digest = file_sha256(args.model)
+        args.predictions = os.path.join(args.work, "predictions-" + digest[:16])
+        os.makedirs(args.predictions, exist_ok=True)
         preds = {s: predictions(args, s, log) for s in ("val", "test-seen", "test-unseen")}
         gt_preds = {s: predictions(args, s, log, gt_masks=True) for s in ("val", "test-seen", "test-unseen")}
         result, tables = score(args, preds, "test", log)
