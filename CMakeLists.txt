@@ -47,3 +47,6 @@ add_subdirectory(hal)
 add_subdirectory(quantize)
 add_subdirectory(app)
 add_subdirectory(tests)
+
+# The dfgap-edge Debian package (docs/deployment.md).
+include(deploy/packaging.cmake)
