@@ -5,9 +5,9 @@ target_link_libraries(dfgap_edge_config PUBLIC dfgap_plc dfgap_gpio dfgap_camera
                       PRIVATE tomlplusplus::tomlplusplus)
 
 add_library(dfgap_edge area_resize.cc log.cc slot_pipeline.cc perception.cc publisher.cc loop.cc results_writer.cc plc_interface.cc
-            service.cc scoring.cc)
+            service.cc scoring.cc service_health.cc service_notifier.cc)
 target_link_libraries(dfgap_edge PUBLIC dfgap_edge_config dfgap_engine_graph dfgap_part_record dfgap_eval
-                      dfgap_overlay spdlog::spdlog)
+                      dfgap_overlay spdlog::spdlog PRIVATE PkgConfig::LIBSYSTEMD)
 
 add_executable(dfgap-edge edge_main.cc run_command.cc replay_command.cc record_command.cc check_config_command.cc
                command_setup.cc)

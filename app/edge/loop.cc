@@ -52,6 +52,17 @@ plc::LoopDiagnostics EdgeLoop::diagnostics() const {
   return d;
 }
 
+LoopProgress EdgeLoop::progress(int last_frame_parts) const {
+  LoopProgress p;
+  p.captured = captured_;
+  p.processed = processed_;
+  p.inference_passes = inference_passes_;
+  p.parts = parts_;
+  p.last_frame_parts = last_frame_parts;
+  p.camera_lost = camera_lost_;
+  return p;
+}
+
 LatencySummary summarize_latencies(std::vector<int64_t> v) {
   LatencySummary s;
   const size_t n = v.size();
@@ -89,12 +100,14 @@ void EdgeLoop::capture_thread(const std::atomic<bool>& stop) {
       spdlog::error("camera: {} lost; reopening", source_.description());
       plc_.set_error(plc::ErrorCode::kCameraLost);
       lost = true;
+      camera_lost_ = true;
       continue;
     }
     if (lost) {
       spdlog::info("camera: {} back", source_.description());
       if (plc_.status().error_code == uint16_t(plc::ErrorCode::kCameraLost)) plc_.set_error(plc::ErrorCode::kNone);
       lost = false;
+      camera_lost_ = false;
     }
     const int64_t t_got = monotonic_ns();
     if (recorder_)
@@ -131,6 +144,7 @@ void EdgeLoop::inference_thread(const std::atomic<bool>& stop) {
     if (triggered) {
       const std::optional<uint32_t> t = plc_.wait_trigger(milliseconds(100));
       if (!t) {
+        ++inference_passes_;
         if (pipeline_.drained(Stage::kCaptured)) break;
         continue;
       }
@@ -163,7 +177,9 @@ void EdgeLoop::inference_thread(const std::atomic<bool>& stop) {
     }
     FrameResult& r = slots_[size_t(slot)];
     r.trigger_id = trigger_id;
-    if (Status s = perception_.run(r.rgb, r); !s) {
+    const Status ran = perception_.run(r.rgb, r);
+    ++inference_passes_;
+    if (Status s = ran; !s) {
       ++failed_;
       if (triggered) plc_.abort_trigger(plc::ErrorCode::kFrameFailed);
       uint64_t held = 0;
@@ -199,10 +215,12 @@ void EdgeLoop::log_stats(const FrameResult& r) {
 }
 
 void EdgeLoop::publish_thread() {
+  int last_frame_parts = 0;
   for (;;) {
     const int slot = pipeline_.take(Stage::kInferred, milliseconds(100));
     if (slot < 0) {
       if (pipeline_.drained(Stage::kInferred)) break;
+      if (pass_hook_) pass_hook_(progress(last_frame_parts));
       continue;
     }
     FrameResult& r = slots_[size_t(slot)];
@@ -210,9 +228,11 @@ void EdgeLoop::publish_thread() {
     latencies_[latency_count_ % latencies_.size()] = monotonic_ns() - r.t_capture;
     ++latency_count_;
     ++published_;
+    last_frame_parts = r.count;
     log_stats(r);
     if (sink_) sink_(r);
     pipeline_.put(slot, Stage::kFree);
+    if (pass_hook_) pass_hook_(progress(last_frame_parts));
   }
 }
 

@@ -47,6 +47,20 @@ struct LoopCounters {
   uint64_t parts = 0;        // parts found over all frames
 };
 
+// What the loop has done so far, as its publishing thread sees it on each of its passes.
+struct LoopProgress {
+  uint64_t captured = 0;          // frames from the source
+  uint64_t processed = 0;         // through the model
+  uint64_t inference_passes = 0;  // model runs (failed ones too) and trigger waits that came back empty
+  uint64_t parts = 0;
+  int last_frame_parts = 0;       // parts in the frame published last
+  bool camera_lost = false;       // the source reported the camera lost and has not delivered since
+};
+
+// Called on the publishing thread after each frame it publishes and, while none comes, at least
+// every 100 ms: the service's health check hangs off it (service_health.h). Must not allocate.
+using LoopPassHook = std::function<void(const LoopProgress&)>;
+
 struct LatencySummary {
   size_t frames = 0;
   double median_ms = 0, p99_ms = 0;  // capture (or read) to published
@@ -69,6 +83,9 @@ class EdgeLoop {
   // when stop comes is finished, none after it is started. Error: a thread failed to start.
   Status run(const std::atomic<bool>& stop);
 
+  // Before run().
+  void set_pass_hook(LoopPassHook hook) { pass_hook_ = std::move(hook); }
+
   LoopCounters counters() const;
   LatencySummary latency() const;  // after run()
   std::vector<int64_t> latencies() const;  // the kept ones (the newest latency_window), ns
@@ -79,6 +96,7 @@ class EdgeLoop {
   void publish_thread();
   void log_stats(const FrameResult& r);
   plc::LoopDiagnostics diagnostics() const;
+  LoopProgress progress(int last_frame_parts) const;
 
   const LoopOptions options_;
   camera::FrameSource& source_;
@@ -88,6 +106,7 @@ class EdgeLoop {
   plc::PlcHandshake& plc_;
   camera::Recorder* recorder_;
   ResultSink sink_;
+  LoopPassHook pass_hook_;
   RepeatLimiter repeats_;
   SlotPipeline pipeline_;
   std::vector<FrameResult> slots_;
@@ -95,7 +114,8 @@ class EdgeLoop {
   size_t latency_count_ = 0;
   int64_t next_stats_ns_ = 0;
   std::atomic<uint64_t> captured_{0}, processed_{0}, published_{0}, failed_{0}, triggers_{0},
-      trigger_timeouts_{0}, parts_{0};
+      trigger_timeouts_{0}, parts_{0}, inference_passes_{0};
+  std::atomic<bool> camera_lost_{false};
   std::atomic<uint64_t> source_dropped_{0}, source_skipped_{0};  // the source's, copied by capture
 };
 

@@ -3,9 +3,15 @@
 // (segmentation and pose, XNNPACK), the grasp targets and the register snapshot, on the loop's
 // three threads. PNG frames are not used: OpenCV's decoder allocates per image. Counted with
 // common/malloc_counter.h over every thread, from the end of a warm-up frame to the end of
-// kCounted further frames.
+// kCounted further frames. The service's health check runs on every pass too, sending its
+// keep-alives and status lines to a real notify socket.
+#include <sys/socket.h>
+#include <sys/un.h>
+
 #include <atomic>
+#include <cstring>
 #include <filesystem>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -14,7 +20,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "app/edge/loop.h"
+#include "app/edge/clock.h"
 #include "app/edge/service.h"
+#include "app/edge/service_health.h"
+#include "app/edge/service_notifier.h"
+#include "common/unique_fd.h"
 #include "common/malloc_counter.h"
 #include "hal/camera/recorder.h"
 #include "hal/camera/replay_source.h"
@@ -87,18 +97,51 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
   ASSERT_TRUE(converter.ok());
   Publisher publisher(**plc, config.grasp, base_from_camera(config), 0);
 
+  // A notify socket as systemd gives one, keep-alives every 100 ms (WATCHDOG_USEC is twice that).
+  const std::string socket_path = (dir.parent_path() / ("dfgap-notify-" + std::to_string(::getpid()))).string();
+  ::unlink(socket_path.c_str());
+  UniqueFd manager(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
+  ASSERT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
+  ::setenv("WATCHDOG_USEC", "200000", 1);
+  const ServiceNotifier notifier;
+  ASSERT_EQ(notifier.keepalive_interval_ns(), 100'000'000);
+
   LoopOptions lo = loop_options(config);
   lo.every_frame = true;
   lo.recorded_timestamps = true;
   std::atomic<bool> stop{false};
+  ServiceHealth health(notifier, **plc, HealthOptions{}, stop);
+  // Read as the manager does: a datagram queue holds few messages and a full one blocks senders.
+  // Its own thread allocates nothing while counting either (a fixed buffer, plain counters).
+  std::atomic<int> ready{0}, keepalives{0};
+  std::atomic<bool> reading{true};
+  const timeval wait{0, 100000};
+  ASSERT_EQ(::setsockopt(manager.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait), 0);
+  std::thread reader([&] {
+    char message[1024];
+    while (reading) {
+      const ssize_t got = ::recv(manager.get(), message, sizeof message - 1, 0);
+      if (got <= 0) continue;
+      message[got] = 0;
+      ready += std::strncmp(message, "READY=1\n", 8) == 0;
+      keepalives += std::strncmp(message, "WATCHDOG=1\n", 11) == 0;
+    }
+  });
+  std::atomic<uint64_t> keepalives_at_start{0}, keepalives_at_end{0};
   std::atomic<int> frames{0}, parts{0}, posed{0};
   EdgeLoop loop(lo, **src, **converter, **perception, publisher, **plc, nullptr, [&](const FrameResult& r) {
     const int n = ++frames;
     if (n == kWarmup) {
+      keepalives_at_start = health.keepalives();
       malloc_counter::allocations = 0;
       malloc_counter::counting = true;
     } else if (n == kWarmup + kCounted) {
       malloc_counter::counting = false;
+      keepalives_at_end = health.keepalives();
       stop = true;
     }
     if (n > kWarmup && n <= kWarmup + kCounted) {
@@ -106,8 +149,18 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
       for (int i = 0; i < r.count; ++i) posed += r.parts[size_t(i)].has_pose;
     }
   });
+  loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });
   ASSERT_TRUE(loop.run(stop).ok());
   malloc_counter::counting = false;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
+  reading = false;
+  reader.join();
+  ::unlink(socket_path.c_str());
+  ::unsetenv("NOTIFY_SOCKET");
+  ::unsetenv("WATCHDOG_USEC");
+  EXPECT_EQ(ready, 1);
+  EXPECT_GE(keepalives_at_end - keepalives_at_start, uint64_t{kCounted} / 2) << "keep-alives in the counted frames";
+  EXPECT_EQ(uint64_t(keepalives.load()), health.keepalives());
   const long n = malloc_counter::allocations.load();
   // The frame already in the model when stop came is finished and published too.
   EXPECT_GE(frames.load(), kWarmup + kCounted);

@@ -13,6 +13,8 @@
 #include "app/edge/publisher.h"
 #include "app/edge/results_writer.h"
 #include "app/edge/service.h"
+#include "app/edge/service_health.h"
+#include "app/edge/service_notifier.h"
 #include "hal/camera/open_source.h"
 #include "hal/camera/rgb_conversion.h"
 
@@ -25,27 +27,39 @@ int run_command(const CommonArgs& common) {
   cv::setNumThreads(0);  // OpenCV's TBB scheduler allocates now and then (hal/camera/rgb_conversion.h)
   std::atomic<bool> stop{false};
   install_stop_signals(stop);
+  const ServiceNotifier notifier;
+  if (notifier.enabled())
+    spdlog::info("service manager: notified of readiness{}",
+                 notifier.keepalive_interval_ns() > 0
+                     ? fmt::format(", watchdog keep-alives every {:.1f} s", double(notifier.keepalive_interval_ns()) / 1e9)
+                     : std::string());
+  const auto status = [&](const std::string& line) { notifier.status(line.c_str()); };
 
+  status("starting the PLC interface");
   auto plc = start_plc_interface(config);
   if (!plc) {
     spdlog::error("{}", plc.error().message);
+    status("refused: " + plc.error().message);
     return 2;
   }
   plc::PlcHandshake& hs = *(*plc)->handshake;
   const auto refuse = [&](const std::string& message, plc::ErrorCode code) {
     spdlog::error("{}", message);
+    status("refused: " + message);
     hs.set_error(code);
     hs.go_safe();
     return 2;
   };
   camera::SourceOptions so = config.camera.options;
   so.log = [](const std::string& line) { spdlog::warn("camera: {}", line); };
+  status("opening the camera " + config.camera.source);
   auto source = camera::open_source(config.camera.source, so);
   if (!source) return refuse(source.error().message, plc::ErrorCode::kCameraLost);
   const camera::FrameFormat format = (*source)->format();
   spdlog::info("camera {}: {}x{} {}", (*source)->description(), format.width, format.height,
                camera::name_of(format.pixel_format));
   const auto intrinsics = configured_intrinsics(config);
+  status("loading the model " + config.model.path.string());
   auto perception = Perception::create(perception_options(config, int(format.width), int(format.height), intrinsics));
   if (!perception) return refuse(perception.error().message, plc::ErrorCode::kModelFailed);
   spdlog::info("model {}", (*perception)->describe());
@@ -80,11 +94,18 @@ int run_command(const CommonArgs& common) {
   // A replayed camera carries its recording's timestamps, not this run's clock.
   lo.recorded_timestamps = config.camera.source.rfind("replay:", 0) == 0;
   EdgeLoop loop(lo, **source, **converter, **perception, publisher, hs, recorder.get(), sink);
+  ServiceHealth health(notifier, hs,
+                       HealthOptions{.triggered = config.trigger.mode != TriggerMode::kFreeRun,
+                                     .heartbeat_ms = config.modbus.handshake.heartbeat_ms},
+                       stop);
+  loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });
+  status("waiting for the first frame from the camera " + (*source)->description());
   hs.set_online(true);
   spdlog::info("online: trigger {}", config.trigger.mode == TriggerMode::kFreeRun ? "free-run"
                                      : config.trigger.mode == TriggerMode::kGpio  ? "gpio"
                                                                                    : "modbus");
   const Status ran = loop.run(stop);
+  notifier.stopping(stop ? "stopping: stop signal, outputs going safe" : "stopping: the source ended");
   hs.go_safe();
   int code = ran.ok() ? 0 : 1;
   if (!ran.ok()) spdlog::error("{}", ran.error().message);
@@ -101,9 +122,9 @@ int run_command(const CommonArgs& common) {
   const LoopCounters c = loop.counters();
   const LatencySummary l = loop.latency();
   spdlog::info("{}: frames {} (captured {}, dropped {}, failed {}), parts {}, triggers {} (timed out {}), latency "
-               "median {:.1f} ms p99 {:.1f} ms; outputs safe",
+               "median {:.1f} ms p99 {:.1f} ms; {} watchdog keep-alives; outputs safe",
                stop ? "stopped by signal" : "source ended", c.processed, c.captured, c.dropped, c.failed, c.parts,
-               c.triggers, c.trigger_timeouts, l.median_ms, l.p99_ms);
+               c.triggers, c.trigger_timeouts, l.median_ms, l.p99_ms, health.keepalives());
   return code;
 }
 
