@@ -70,3 +70,20 @@ add_test(NAME hil_camera_libcamera
                  --copy ${LIBCAMERA_LIBDIR}/libcamera/vimc_ipa_proxy --copy /usr/share/libcamera/ipa/vimc/vimc.conf
                  $<TARGET_FILE:dfgap-camera-check>)
 set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
+
+# The boot-time service (docs/deployment.md, tests/service/): dfgap-edge run against a real notify
+# socket (READY after the model and the first frame, keep-alives while frames flow and none while
+# the process is stopped); the unit through systemd-analyze verify and security (exposure <= 3.0);
+# the .deb from cpack checked with dpkg-deb and lintian and its unpacked binary run.
+add_test(NAME service_notify COMMAND /usr/bin/python3 -m unittest -v test_notify
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/service)
+set_tests_properties(service_notify PROPERTIES TIMEOUT 300
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+add_test(NAME service_unit COMMAND /usr/bin/python3 -m unittest -v test_unit
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/service)
+set_tests_properties(service_unit PROPERTIES TIMEOUT 120
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+add_test(NAME service_package COMMAND /usr/bin/python3 -m unittest -v test_package
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/service)
+set_tests_properties(service_package PROPERTIES TIMEOUT 600
+  ENVIRONMENT "DFGAP_BUILD_DIR=${CMAKE_BINARY_DIR};DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")

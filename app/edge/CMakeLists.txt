@@ -39,3 +39,8 @@ dfgap_test(edge_slot_pipeline_test slot_pipeline_test.cc log_test.cc)
 target_link_libraries(edge_slot_pipeline_test PRIVATE dfgap_edge)
 dfgap_test(edge_publish_test publisher_test.cc results_writer_test.cc)
 target_link_libraries(edge_publish_test PRIVATE dfgap_edge)
+
+# The health check on the real loop and model against a real notify socket: keep-alives stop while
+# a paced recording's camera is silent and come back with its frames.
+dfgap_test(edge_service_health_test service_health_test.cc)
+target_link_libraries(edge_service_health_test PRIVATE dfgap_edge)

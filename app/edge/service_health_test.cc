@@ -1,0 +1,151 @@
+// The health check on the real loop: a paced recording whose camera goes silent for a while
+// (frames 5 s apart in the middle) through the shipped int8 model, keep-alives to a real notify
+// socket. While frames flow keep-alives come at the interval; while the camera is silent the
+// process and its threads run on but none comes, a "stalled" status says why; they come back
+// with the frames. A timer thread would have kept pinging through the silence.
+#include <sys/socket.h>
+#include <sys/un.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "app/edge/clock.h"
+#include "app/edge/loop.h"
+#include "app/edge/service.h"
+#include "app/edge/service_health.h"
+#include "app/edge/service_notifier.h"
+#include "common/unique_fd.h"
+#include "hal/camera/recorder.h"
+#include "hal/camera/replay_source.h"
+
+namespace dfgap::edge {
+namespace {
+
+using std::chrono::milliseconds;
+
+constexpr int64_t kFrameGapMs = 100, kSilenceMs = 5000;
+constexpr int kFramesEachSide = 30;  // 3 s of frames, 5 s of silence, 3 s of frames
+
+std::filesystem::path source_dir() {
+  const char* d = std::getenv("DFGAP_SOURCE_DIR");
+  return d ? d : ".";
+}
+
+std::filesystem::path silent_camera_recording(const std::filesystem::path& dir) {
+  camera::RecorderConfig rc;
+  rc.dir = dir;
+  rc.min_free_bytes = 0;
+  auto rec = camera::Recorder::create(rc);
+  EXPECT_TRUE(rec.ok());
+  cv::Mat rgb(320, 320, CV_8UC3);
+  cv::randu(rgb, 0, 255);
+  int64_t t_ms = 0;
+  for (int i = 0; i < 2 * kFramesEachSide; ++i) {
+    camera::Frame f;
+    f.format = camera::packed_format(320, 320, camera::PixelFormat::kRGB24);
+    f.data = std::span<const uint8_t>(rgb.data, rgb.total() * 3);
+    f.sequence = uint64_t(i);
+    t_ms += i == kFramesEachSide ? kSilenceMs : kFrameGapMs;
+    f.t_monotonic = f.t_driver = milliseconds(t_ms);
+    EXPECT_TRUE((*rec)->write(f).ok());
+  }
+  EXPECT_TRUE((*rec)->close().ok());
+  return dir;
+}
+
+struct Received {
+  int64_t t_ns;
+  std::string text;
+};
+
+TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames) {
+  cv::setNumThreads(0);
+  ASSERT_TRUE(setup_logging("warn").ok());
+  const auto dir = std::filesystem::temp_directory_path() / ("dfgap-health-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  camera::ReplayConfig replay;
+  replay.path = silent_camera_recording(dir / "rec");
+  replay.paced = true;
+  auto src = camera::ReplaySource::open(replay);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+
+  const std::string socket_path = (dir / "notify").string();
+  UniqueFd manager(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
+  ASSERT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  const timeval wait{0, 100000};
+  ASSERT_EQ(::setsockopt(manager.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait), 0);
+  std::mutex mu;
+  std::vector<Received> received;
+  std::atomic<bool> reading{true};
+  std::thread reader([&] {
+    char message[1024];
+    while (reading) {
+      const ssize_t got = ::recv(manager.get(), message, sizeof message - 1, 0);
+      if (got <= 0) continue;
+      std::lock_guard lock(mu);
+      received.push_back({monotonic_ns(), std::string(message, size_t(got))});
+    }
+  });
+  ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
+  ::setenv("WATCHDOG_USEC", "1000000", 1);  // keep-alives every 0.5 s
+  const ServiceNotifier notifier;
+
+  EdgeConfig config = default_config();
+  config.model.path = source_dir() / "model/weights/dfgap-edge-int8.dfgap";
+  config.log.stats_interval_s = 0;
+  auto perception = Perception::create(perception_options(config, 320, 320, std::nullopt));
+  ASSERT_TRUE(perception.ok()) << perception.error().message;
+  auto plc = plc::PlcHandshake::create(config.modbus.map, config.modbus.handshake);
+  ASSERT_TRUE(plc.ok());
+  auto converter = camera::RgbConverter::create();
+  ASSERT_TRUE(converter.ok());
+  Publisher publisher(**plc, config.grasp, std::nullopt, 0);
+  std::atomic<bool> stop{false};
+  EdgeLoop loop(loop_options(config), **src, **converter, **perception, publisher, **plc, nullptr, nullptr);
+  ServiceHealth health(notifier, **plc, HealthOptions{.heartbeat_ms = config.modbus.handshake.heartbeat_ms}, stop);
+  loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });
+  const int64_t t0 = monotonic_ns();
+  ASSERT_TRUE(loop.run(stop).ok());  // the recording ends
+  std::this_thread::sleep_for(milliseconds(200));
+  reading = false;
+  reader.join();
+  ::unsetenv("NOTIFY_SOCKET");
+  ::unsetenv("WATCHDOG_USEC");
+  std::filesystem::remove_all(dir);
+
+  // The silence, by the recording's own pace: frames end 3 s in, come back 8 s in.
+  const int64_t silence_from = t0 + kFramesEachSide * kFrameGapMs * 1000000;
+  const int64_t silence_to = silence_from + kSilenceMs * 1000000;
+  std::vector<int64_t> before, during, after;
+  int stalled = 0, ready = 0;
+  for (const Received& r : received) {
+    ready += r.text.rfind("READY=1", 0) == 0;
+    if (r.text.find("stalled for") != std::string::npos && r.text.find("no frame from the camera") != std::string::npos)
+      ++stalled;
+    if (r.text.rfind("WATCHDOG=1", 0) != 0) continue;
+    // A keep-alive up to one interval into the silence is for frames from before it.
+    (r.t_ns < silence_from + 600'000'000 ? before : r.t_ns < silence_to ? during : after).push_back(r.t_ns);
+  }
+  std::printf("keep-alives: %zu while frames flow, %zu while the camera is silent, %zu after; %d stall status lines\n",
+              before.size(), during.size(), after.size(), stalled);
+  EXPECT_EQ(ready, 1);
+  EXPECT_GE(before.size(), 3u);
+  EXPECT_EQ(during.size(), 0u);
+  EXPECT_GE(stalled, 2);  // at most one an interval, over 5 s
+  EXPECT_GE(after.size(), 2u);
+}
+
+}  // namespace
+}  // namespace dfgap::edge
