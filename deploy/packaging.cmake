@@ -3,7 +3,8 @@
 # (docs/deployment.md). `ninja -C build deb` (or `cpack -G DEB` in the build folder) writes
 # build/dfgap-edge_<version>_<arch>.deb. Paths the other parts of the project rely on:
 #   /usr/bin/dfgap-edge, /usr/share/dfgap-edge/dfgap-edge-int8.dfgap,
-#   /etc/dfgap-edge/dfgap-edge.toml, /lib/systemd/system/dfgap-edge.service, user dfgap-edge.
+#   /etc/dfgap-edge/dfgap-edge.toml, /lib/systemd/system/dfgap-edge.service, user dfgap-edge,
+#   /lib/udev/rules.d/60-dfgap-edge-gpio.rules (gpiochips to the gpio group).
 
 # `install` copies what the package holds; it must not build every tool and test first.
 set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY TRUE)
@@ -41,6 +42,7 @@ install(TARGETS dfgap-edge RUNTIME DESTINATION bin COMPONENT service)
 install(FILES ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge-int8.dfgap DESTINATION share/dfgap-edge COMPONENT service)
 install(FILES ${CMAKE_BINARY_DIR}/deploy/dfgap-edge.toml DESTINATION /etc/dfgap-edge COMPONENT service)
 install(FILES ${CMAKE_SOURCE_DIR}/systemd/dfgap-edge.service DESTINATION /lib/systemd/system COMPONENT service)
+install(FILES ${CMAKE_SOURCE_DIR}/deploy/debian/60-dfgap-edge-gpio.rules DESTINATION /lib/udev/rules.d COMPONENT service)
 # Debian's policy: a native package's changelog, compressed (gzip -9n: no name, no time).
 execute_process(COMMAND gzip -9nc ${CMAKE_SOURCE_DIR}/deploy/debian/changelog
                 OUTPUT_FILE ${CMAKE_BINARY_DIR}/deploy/changelog.gz COMMAND_ERROR_IS_FATAL ANY)

@@ -133,7 +133,7 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
   for (const Received& r : received) {
     ready += r.text.rfind("READY=1", 0) == 0;
     if (r.text.find("stalled for") != std::string::npos && r.text.find("no frame from the camera") != std::string::npos)
-      ++stalled;
+      if (++stalled == 1) std::printf("%s\n", r.text.c_str());
     if (r.text.rfind("WATCHDOG=1", 0) != 0) continue;
     // A keep-alive up to one interval into the silence is for frames from before it.
     (r.t_ns < silence_from + 600'000'000 ? before : r.t_ns < silence_to ? during : after).push_back(r.t_ns);

@@ -17,6 +17,7 @@ FILES = {
     "./usr/share/dfgap-edge/dfgap-edge-int8.dfgap",
     "./etc/dfgap-edge/dfgap-edge.toml",
     "./lib/systemd/system/dfgap-edge.service",
+    "./lib/udev/rules.d/60-dfgap-edge-gpio.rules",
     "./usr/share/doc/dfgap-edge/deployment.md",
     "./usr/share/doc/dfgap-edge/copyright",
     "./usr/share/doc/dfgap-edge/changelog.gz",
