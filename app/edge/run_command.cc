@@ -29,7 +29,7 @@ int run_command(const CommonArgs& common) {
   install_stop_signals(stop);
   const ServiceNotifier notifier;
   if (notifier.enabled())
-    spdlog::info("service manager: notified of readiness{}",
+    spdlog::info("service manager: READY once the first frame came, status lines{}",
                  notifier.keepalive_interval_ns() > 0
                      ? fmt::format(", watchdog keep-alives every {:.1f} s", double(notifier.keepalive_interval_ns()) / 1e9)
                      : std::string());
