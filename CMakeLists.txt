@@ -27,6 +27,7 @@ find_package(ZLIB REQUIRED)
 find_package(GTest REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 enable_testing()
 include(GoogleTest)
@@ -47,3 +48,6 @@ add_subdirectory(hal)
 add_subdirectory(quantize)
 add_subdirectory(app)
 add_subdirectory(tests)
+
+# The dfgap-edge Debian package (docs/deployment.md).
+include(deploy/packaging.cmake)
