@@ -70,3 +70,21 @@ add_test(NAME hil_camera_libcamera
                  --copy ${LIBCAMERA_LIBDIR}/libcamera/vimc_ipa_proxy --copy /usr/share/libcamera/ipa/vimc/vimc.conf
                  $<TARGET_FILE:dfgap-camera-check>)
 set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
+
+# The boot test (tests/boot/boot_test.sh, docs/deployment.md#the-boot-test): an emulated x86-64
+# machine boots Debian bookworm with systemd, the dfgap-edge package built here is installed
+# with dpkg at that boot, the service must reach READY on vivid, answer a host Modbus client
+# through a port forward, and come back after a SIGSTOP through its watchdog. boot_package makes
+# the .deb (CPack) for it. The root image is built once (a few minutes) and cached under
+# ~/.cache/dfgap/boot; it takes turns with the other emulated-machine tests.
+if(NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "x86_64")
+  add_test(NAME boot_package
+           COMMAND ${CMAKE_CPACK_COMMAND} -G DEB --config ${CMAKE_BINARY_DIR}/CPackConfig.cmake
+           WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  set_tests_properties(boot_package PROPERTIES TIMEOUT 600 FIXTURES_SETUP dfgap_deb LABELS boot)
+  add_test(NAME boot_service
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/boot/boot_test.sh
+                   ${CMAKE_BINARY_DIR}/dfgap-edge_${PROJECT_VERSION}_amd64.deb)
+  set_tests_properties(boot_service PROPERTIES TIMEOUT 2400 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil
+                       FIXTURES_REQUIRED dfgap_deb LABELS boot)
+endif()
