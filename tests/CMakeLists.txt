@@ -71,20 +71,38 @@ add_test(NAME hil_camera_libcamera
                  $<TARGET_FILE:dfgap-camera-check>)
 set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
 
+# The boot-time service (docs/deployment.md, tests/service/): dfgap-edge run against a real notify
+# socket (READY after the model and the first frame, keep-alives while frames flow and none while
+# the process is stopped); the unit through systemd-analyze verify and security (exposure <= 3.0);
+# the .deb from cpack checked with dpkg-deb and lintian and its unpacked binary run.
+add_test(NAME service_notify COMMAND /usr/bin/python3 -m unittest -v test_notify
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/service)
+set_tests_properties(service_notify PROPERTIES TIMEOUT 300
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+add_test(NAME service_unit COMMAND /usr/bin/python3 -m unittest -v test_unit
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/service)
+set_tests_properties(service_unit PROPERTIES TIMEOUT 120
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+add_test(NAME service_package COMMAND /usr/bin/python3 -m unittest -v test_package
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/service)
+set_tests_properties(service_package PROPERTIES TIMEOUT 600
+  ENVIRONMENT "DFGAP_BUILD_DIR=${CMAKE_BINARY_DIR};DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+
 # The boot test (tests/boot/boot_test.sh, docs/deployment.md#the-boot-test): an emulated x86-64
 # machine boots Debian bookworm with systemd, the dfgap-edge package built here is installed
 # with dpkg at that boot, the service must reach READY on vivid, answer a host Modbus client
 # through a port forward, and come back after a SIGSTOP through its watchdog. boot_package makes
-# the .deb (CPack) for it. The root image is built once (a few minutes) and cached under
-# ~/.cache/dfgap/boot; it takes turns with the other emulated-machine tests.
+# the .deb (CPack, into build/boot) for it. The root image is built once (a few minutes) and
+# cached under ~/.cache/dfgap/boot; it takes turns with the other emulated-machine tests.
 if(NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "x86_64")
   add_test(NAME boot_package
            COMMAND ${CMAKE_CPACK_COMMAND} -G DEB --config ${CMAKE_BINARY_DIR}/CPackConfig.cmake
+                   -B ${CMAKE_BINARY_DIR}/boot
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   set_tests_properties(boot_package PROPERTIES TIMEOUT 600 FIXTURES_SETUP dfgap_deb LABELS boot)
   add_test(NAME boot_service
            COMMAND ${CMAKE_SOURCE_DIR}/tests/boot/boot_test.sh
-                   ${CMAKE_BINARY_DIR}/dfgap-edge_${PROJECT_VERSION}_amd64.deb)
+                   ${CMAKE_BINARY_DIR}/boot/dfgap-edge_${PROJECT_VERSION}_amd64.deb)
   set_tests_properties(boot_service PROPERTIES TIMEOUT 2400 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil
                        FIXTURES_REQUIRED dfgap_deb LABELS boot)
 endif()
