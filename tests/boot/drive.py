@@ -146,6 +146,11 @@ def read_status(client):
     return r.registers
 
 
+def stage_ms(word):
+    """A stage-time word (0.1 ms, saturating: under emulation a frame takes longer than it holds)."""
+    return "over 6553 ms" if word == 65535 else f"{word / 10:.0f} ms"
+
+
 def check_modbus(port, timeout):
     """Read from the host through the port forward: map version 1, then the heartbeat and
     FRAMES_PROCESSED advancing past their first values with ONLINE set; returns the frame count."""
@@ -171,7 +176,7 @@ def check_modbus(port, timeout):
             if frames > peer.u32(first, FRAMES_PROCESSED) and beats > 0 and regs[peer.STATUS] & peer.ST_ONLINE:
                 print(f"BOOT-MEASURE modbus: heartbeat +{beats} in {time.monotonic() - t0:.1f} s, frames processed "
                       f"{peer.u32(first, FRAMES_PROCESSED)} -> {frames}, result id {peer.u32(regs, peer.RESULT_ID)}, "
-                      f"status 0x{regs[peer.STATUS]:02x}, segmentation {regs[28] / 10:.0f} ms, pose {regs[29] / 10:.0f} ms",
+                      f"status 0x{regs[peer.STATUS]:02x}, segmentation {stage_ms(regs[28])}, pose {stage_ms(regs[29])}",
                       flush=True)
                 return frames
             if time.monotonic() > deadline:
