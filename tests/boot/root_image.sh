@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # The boot test's root image (sourced by tests/boot/boot_test.sh; this file is part of the image's
 # cache key): Debian bookworm minbase from this machine's apt sources with systemd, udev, kmod
 # and the package's Depends, the kernel's modules for the guest (tests/hil/lib.sh), and the

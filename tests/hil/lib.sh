@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # The emulated machines' shared preparation, sourced by tests/hil/hil.sh (busybox guests) and
 # tests/boot/boot_test.sh (a Debian guest with systemd): the verdict helpers, this machine's
 # kernel, its sources, the uncompressed kernel and the out-of-tree modules, cached by content
