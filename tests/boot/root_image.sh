@@ -41,7 +41,9 @@ boot_root_image() {
     t=$(now)
     tmp=$(mktemp -d "$boot_cache/tmp.XXXXXX")
     echo "boot: building the root image (bookworm minbase, systemd, ${packages%,})"
-    mmdebstrap --quiet --variant=minbase --mode=root --include="systemd-sysv,udev,kmod,${packages%,}" \
+    # Retries: a mirror can answer one fetch badly (a short read, a file replaced mid-update).
+    mmdebstrap --verbose --variant=minbase --mode=root --aptopt='Acquire::Retries "4"' \
+      --include="systemd-sysv,udev,kmod,${packages%,}" \
       "$codename" "$tmp/root" "$sources" > "$tmp/mmdebstrap.log" 2>&1 ||
       { tail -n 40 "$tmp/mmdebstrap.log"; rm -rf "$tmp" "$sources" "$recipe"; fail "mmdebstrap of the root image failed (the Debian archive reachable?)"; }
     r=$tmp/root
