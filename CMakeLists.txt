@@ -31,12 +31,31 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 enable_testing()
 include(GoogleTest)
 
-# Each folder is a layer; its unit tests (foo_test.cc) sit beside the code.
+# Each folder is a layer; its unit tests (foo_test.cc) sit beside the code. A test binary's cases
+# carry its layer (the top folder: common, model, hal, ...) as their ctest label, and the target
+# tests-<layer> builds that layer's test binaries: the arm64 build (deploy/test-arm64.sh) builds
+# and runs some layers only. In a cross build the cases are listed at test time (under the
+# emulator), not at build time, so the build itself never runs an arm64 binary.
+function(dfgap_discover_tests name)
+  file(RELATIVE_PATH folder ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+  string(REGEX REPLACE "/.*" "" layer "${folder}")
+  if(NOT TARGET tests-${layer})
+    add_custom_target(tests-${layer})
+  endif()
+  add_dependencies(tests-${layer} ${name})
+  set(discovery_mode POST_BUILD)
+  if(CMAKE_CROSSCOMPILING)
+    set(discovery_mode PRE_TEST)
+  endif()
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_MODE ${discovery_mode}
+                       DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}" LABELS ${layer} ${ARGN})
+endfunction()
+
 function(dfgap_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE GTest::gtest_main)
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                       PROPERTIES ENVIRONMENT "DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  dfgap_discover_tests(${name})
 endfunction()
 
 add_subdirectory(common)

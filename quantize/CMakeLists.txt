@@ -18,5 +18,4 @@ target_link_libraries(quantize_test PRIVATE dfgap_quantize)
 # model/engine/graph's GraphGolden fixture.
 add_executable(quantize_pose_int8_test pose_int8_test.cc)
 target_link_libraries(quantize_pose_int8_test PRIVATE GTest::gtest_main dfgap_quantize dfgap_engine_graph_testing)
-gtest_discover_tests(quantize_pose_int8_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                     PROPERTIES ENVIRONMENT "DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}" FIXTURES_REQUIRED graph_golden)
+dfgap_discover_tests(quantize_pose_int8_test FIXTURES_REQUIRED graph_golden)

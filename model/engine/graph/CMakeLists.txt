@@ -25,9 +25,7 @@ target_compile_definitions(dfgap_engine_graph_testing PRIVATE
 function(dfgap_graph_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE GTest::gtest_main dfgap_engine_graph_testing)
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                       PROPERTIES ENVIRONMENT "DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
-                       FIXTURES_REQUIRED graph_golden)
+  dfgap_discover_tests(${name} FIXTURES_REQUIRED graph_golden)
 endfunction()
 
 dfgap_graph_test(engine_graph_test segmentation_test.cc)
