@@ -44,3 +44,9 @@ set(ENV{PKG_CONFIG_SYSROOT_DIR} "${DFGAP_SYSROOT}")
 # sysroot the root for the dynamic loader and its library search.
 find_program(DFGAP_QEMU_AARCH64 qemu-aarch64 REQUIRED)
 set(CMAKE_CROSSCOMPILING_EMULATOR "${DFGAP_QEMU_AARCH64};-L;${DFGAP_SYSROOT}")
+
+# The dfgap-edge package (deploy/packaging.cmake) is an arm64 one, its Depends computed by
+# dpkg-shlibdeps from the sysroot's libraries and dpkg database (deploy/cross-shlibdeps/).
+set(DFGAP_DEB_ARCHITECTURE arm64)
+set(CPACK_DFGAP_SYSROOT "${DFGAP_SYSROOT}")
+set(CPACK_PROJECT_CONFIG_FILE "${CMAKE_CURRENT_LIST_DIR}/cross-shlibdeps/cpack-shlibdeps.cmake")

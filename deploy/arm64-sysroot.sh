@@ -103,6 +103,9 @@ while IFS= read -r -d '' link; do
   ln -sfn "$rel" "$link"
 done < <(find "$tmp/root" -type l -lname '/*' -print0)
 
+# mmdebstrap's /dev entries: qemu-aarch64 -L looks a path up in the sysroot first, and its
+# /dev/stdin (-> /proc/self/fd/0, no /proc there) must not hide the real one.
+rm -rf "$tmp/root/dev"
 touch "$tmp/root/.complete"
 rm -rf "$sysroot"
 mv "$tmp/root" "$sysroot"

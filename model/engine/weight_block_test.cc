@@ -34,11 +34,19 @@ TEST(HalfToFloat, KnownValues) {
   EXPECT_TRUE(std::isnan(half_to_float(0xfd01)));
 }
 
-#ifdef __FLT16_MAX__
-// Every half against the compiler's own conversion (GCC 12's _Float16 on x86-64 and arm64).
+// The compiler's own half type: GCC 12's C++ has _Float16 on x86-64 but not on arm64, where
+// the ACLE's __fp16 (IEEE binary16, converted by the FPU's fcvt) is the one.
+#if defined(__aarch64__)
+#define DFGAP_COMPILER_HALF __fp16
+#elif defined(__FLT16_MAX__)
+#define DFGAP_COMPILER_HALF _Float16
+#endif
+
+#ifdef DFGAP_COMPILER_HALF
+// Every half against the compiler's own conversion.
 TEST(HalfToFloat, EveryHalfMatchesTheCompilersConversion) {
   for (uint32_t h = 0; h <= 0xffff; ++h) {
-    _Float16 f16;
+    DFGAP_COMPILER_HALF f16;
     const auto bits = static_cast<uint16_t>(h);
     std::memcpy(&f16, &bits, 2);
     const float want = static_cast<float>(f16);
