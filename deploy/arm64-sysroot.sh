@@ -63,6 +63,7 @@ admin=$tmp/root/var/lib/dpkg
 mkdir -p "$admin/info" "$admin/updates"
 : > "$admin/status"
 printf 'arm64\n' > "$admin/arch"
+printf '1\n' > "$admin/info/format"  # the multiarch layout: pkg:arm64.list for Multi-Arch: same
 n=0
 for deb in "$tmp/root"/var/cache/apt/archives/*.deb; do
   pkg=$(dpkg-deb -f "$deb" Package)

@@ -29,6 +29,31 @@ cmake --build build-arm64 -j"$(nproc)" --target dfgap-edge dfgap-plc-demo dfgap-
   tests-common tests-model tests-hal
 echo "test-arm64: build $(since "$t") s"
 
+# The arm64 .deb (deploy/packaging.cmake; its Depends from the sysroot through
+# deploy/cross-shlibdeps/). CPack lets dpkg-shlibdeps skip a library it has no information for,
+# so each library dfgap-edge needs is checked here to have its package in Depends.
+t=$(now)
+rm -f build-arm64/dfgap-edge_*_arm64.deb
+cmake --build build-arm64 --target deb >/dev/null
+deb=$(ls build-arm64/dfgap-edge_*_arm64.deb)
+[ "$(dpkg-deb -f "$deb" Architecture)" = arm64 ] || { echo "test-arm64: $deb is not arm64" >&2; exit 1; }
+depends=$(dpkg-deb -f "$deb" Depends)
+for soname in $(aarch64-linux-gnu-readelf -d build-arm64/app/edge/dfgap-edge | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
+  owner=$(DFGAP_SYSROOT=$sysroot deploy/cross-shlibdeps/dpkg-query --search -- \
+    "$sysroot/usr/lib/aarch64-linux-gnu/$soname" "$sysroot/lib/aarch64-linux-gnu/$soname" "$sysroot/lib/$soname" \
+    2>/dev/null | sed -n '1s/:.*//p' || true)
+  [ -n "$owner" ] || { echo "test-arm64: no sysroot package has $soname (needed by dfgap-edge)" >&2; exit 1; }
+  # The package or a name it provides (libspdlog1.10's shlibs name libspdlog1.10-fmt9).
+  names=$(DFGAP_SYSROOT=$sysroot deploy/cross-shlibdeps/dpkg-query -W -f '${Package},${Provides}\n' "$owner" |
+    sed -e 's/ *([^)]*)//g' -e 's/, */\n/g' -e 's/,/\n/g' | sed '/^$/d')
+  found=""
+  for name in $names; do
+    grep -qE "(^|, )${name//./\\.}( |,|\$)" <<<"$depends" && found=$name
+  done
+  [ -n "$found" ] || { echo "test-arm64: $deb: Depends lacks $owner ($soname): $depends" >&2; exit 1; }
+done
+echo "test-arm64: $deb ($(since "$t") s): Depends: $depends"
+
 # Every case of those layers (ctest labels) except the float ones that take minutes under qemu
 # (measured: docs/deployment.md#arm64-build).
 excluded=(
