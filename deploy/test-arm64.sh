@@ -22,7 +22,12 @@ if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
 t=$(now)
-cmake -S . -B build-arm64 -G Ninja --toolchain deploy/aarch64-linux-gnu.cmake -DDFGAP_SYSROOT="$sysroot" \
+# The build sees the sysroot as build-arm64/sysroot: one path inside the checkout whatever the
+# sysroot's cache key, so ccache (paths relative to the checkout) hits across clones and across
+# sysroots whose headers did not change (its direct mode checks every header's contents).
+mkdir -p build-arm64
+ln -sfn "$sysroot" build-arm64/sysroot
+cmake -S . -B build-arm64 -G Ninja --toolchain deploy/aarch64-linux-gnu.cmake -DDFGAP_SYSROOT="$root/build-arm64/sysroot" \
   -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR="$werror" "${launcher[@]}" --log-level=WARNING
 # The programs that ship, and the test binaries of the layers tested here (tests-<layer>).
 cmake --build build-arm64 -j"$(nproc)" --target dfgap-edge dfgap-plc-demo dfgap-camera dfgap-model-info \
@@ -57,6 +62,20 @@ echo "test-arm64: $deb ($(since "$t") s): Depends: $depends"
 # Every case of those layers (ctest labels) except the float ones that take minutes under qemu
 # (measured: docs/deployment.md#arm64-build).
 excluded=(
+  # The segmentation stage's arena allocating nothing over repeated runs: 588 s (XNNPACK) and
+  # 215 s (reference kernels). Every XNNPACK operator's 100 runs allocating nothing
+  # (NoAllocation.HundredRunsOfEveryOperatorAllocateNothing, 10 s) and the pose stage's runs on
+  # the reference kernels (19 s) stay.
+  '^GraphNoAllocation\.RepeatedRuns'
+  # The pose stage's repeated runs on XNNPACK allocating nothing: 135 s.
+  '^GraphPoseNoAllocation\.RepeatedRunsWithXnnpackAllocateNothing$'
+  # The float segmentation stage on the reference kernels against torch's golden tensors, 28-72 s
+  # each (392 s): portable C++ that the native suite checks against the same tensors. Their
+  # XNNPACK twins (GraphSegmentationXnnpack.*, GraphDetectionXnnpack.*: arm64's NEON
+  # micro-kernels, the path that ships) run.
+  '^GraphSegmentation\.' '^GraphDetection\.'
+  # The float pose stage over every live part count on the reference kernels: 81 s.
+  '^GraphPose\.RunsOnlyTheLiveParts$'
 )
 t=$(now)
 exclude_args=()
