@@ -69,10 +69,10 @@ excluded=(
   '^GraphNoAllocation\.RepeatedRuns'
   # The pose stage's repeated runs on XNNPACK allocating nothing: 135 s.
   '^GraphPoseNoAllocation\.RepeatedRunsWithXnnpackAllocateNothing$'
-  # The float segmentation stage on the reference kernels against torch's golden tensors, 28-72 s
-  # each (392 s): portable C++ that the native suite checks against the same tensors. Their
-  # XNNPACK twins (GraphSegmentationXnnpack.*, GraphDetectionXnnpack.*: arm64's NEON
-  # micro-kernels, the path that ships) run.
+  # The float segmentation stage on the reference kernels (against torch's golden tensors, and
+  # its arena reuse), 28-73 s each, 394 s together: portable C++ that the native suite checks
+  # against the same tensors. Their XNNPACK twins (GraphSegmentationXnnpack.*,
+  # GraphDetectionXnnpack.*: arm64's NEON micro-kernels, the path that ships) run.
   '^GraphSegmentation\.' '^GraphDetection\.'
   # The float pose stage over every live part count on the reference kernels: 81 s.
   '^GraphPose\.RunsOnlyTheLiveParts$'
