@@ -43,6 +43,7 @@ cmake --build build-arm64 --target deb >/dev/null
 deb=$(ls build-arm64/dfgap-edge_*_arm64.deb)
 [ "$(dpkg-deb -f "$deb" Architecture)" = arm64 ] || { echo "test-arm64: $deb is not arm64" >&2; exit 1; }
 depends=$(dpkg-deb -f "$deb" Depends)
+depends_names=$(sed -e 's/ *([^)]*)//g' -e 's/ *[,|] */\n/g' <<<"$depends")
 for soname in $(aarch64-linux-gnu-readelf -d build-arm64/app/edge/dfgap-edge | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
   owner=$(DFGAP_SYSROOT=$sysroot deploy/cross-shlibdeps/dpkg-query --search -- \
     "$sysroot/usr/lib/aarch64-linux-gnu/$soname" "$sysroot/lib/aarch64-linux-gnu/$soname" "$sysroot/lib/$soname" \
@@ -53,7 +54,7 @@ for soname in $(aarch64-linux-gnu-readelf -d build-arm64/app/edge/dfgap-edge | s
     sed -e 's/ *([^)]*)//g' -e 's/, */\n/g' -e 's/,/\n/g' | sed '/^$/d')
   found=""
   for name in $names; do
-    grep -qE "(^|, )${name//./\\.}( |,|\$)" <<<"$depends" && found=$name
+    grep -qxF "$name" <<<"$depends_names" && found=$name
   done
   [ -n "$found" ] || { echo "test-arm64: $deb: Depends lacks $owner ($soname): $depends" >&2; exit 1; }
 done
