@@ -34,5 +34,12 @@ done
 
 werror=OFF
 [ -n "${CI:-}" ] && werror=ON
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR="$werror" --log-level=WARNING
+launcher=()
+if command -v ccache >/dev/null; then
+  # A clean clone rebuilds everything (CI does on every stop); with the paths relative to the
+  # checkout in ccache's hashes, a clone anywhere on the machine hits the cache.
+  export CCACHE_BASEDIR=$root
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR="$werror" "${launcher[@]}" --log-level=WARNING
 cmake --build build -j"$(nproc)"
