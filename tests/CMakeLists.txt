@@ -111,10 +111,12 @@ if(NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "x86_64")
            COMMAND ${CMAKE_CPACK_COMMAND} -G DEB --config ${CMAKE_BINARY_DIR}/CPackConfig.cmake
                    -B ${CMAKE_BINARY_DIR}/boot
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-  set_tests_properties(boot_package PROPERTIES TIMEOUT 600 FIXTURES_SETUP dfgap_deb LABELS boot)
+  # The longest test (minutes, mostly waiting on the emulated machine): a high COST makes ctest
+  # start it first on a clean clone (no cost data yet), so the rest of the suite runs beside it.
+  set_tests_properties(boot_package PROPERTIES TIMEOUT 600 FIXTURES_SETUP dfgap_deb LABELS boot COST 10000)
   add_test(NAME boot_service
            COMMAND ${CMAKE_SOURCE_DIR}/tests/boot/boot_test.sh
                    ${CMAKE_BINARY_DIR}/boot/dfgap-edge_${PROJECT_VERSION}_amd64.deb)
   set_tests_properties(boot_service PROPERTIES TIMEOUT 2400 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil
-                       FIXTURES_REQUIRED dfgap_deb LABELS boot)
+                       FIXTURES_REQUIRED dfgap_deb LABELS boot COST 10000)
 endif()
