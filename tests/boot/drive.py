@@ -227,8 +227,15 @@ def main():
               f"{time.monotonic() - t_stop:.1f} s (NRestarts {guest.state['NRestarts']}, pid {pid} -> "
               f"{guest.state['MainPID']})", flush=True)
         check_modbus(port, 600)
-        ok = True
         print(f"previous process counted {frames} frames; the restarted one answers and counts again", flush=True)
+
+        # Removal: dpkg --purge under the running systemd stops the service and leaves nothing.
+        purge = guest.ask("purge", "BOOT: purge ", 300)
+        print(f"BOOT-MEASURE {purge[len('BOOT: '):]}", flush=True)
+        if "rc=0 " not in purge or "process=none" not in purge or "unit=not-found" not in purge or \
+                not purge.endswith("left=none"):
+            raise Failed(f"dpkg --purge did not remove the package cleanly: {purge}")
+        ok = True
     except Failed as e:
         print(f"boot: FAIL: {e}", flush=True)
     finally:

@@ -42,9 +42,17 @@ boot_root_image() {
     tmp=$(mktemp -d "$boot_cache/tmp.XXXXXX")
     echo "boot: building the root image (bookworm minbase, systemd, ${packages%,})"
     # Retries: a mirror can answer one fetch badly (a short read, a file replaced mid-update).
-    mmdebstrap --verbose --variant=minbase --mode=root --aptopt='Acquire::Retries "4"' \
-      --include="systemd-sysv,udev,kmod,${packages%,}" \
-      "$codename" "$tmp/root" "$sources" > "$tmp/mmdebstrap.log" 2>&1 ||
+    # Descriptors above 2 closed for it: mmdebstrap gives apt a pipe on the lowest free descriptor
+    # and names it in a `cat >&N` hook that apt runs with /bin/sh, and dash reads only one digit
+    # there, so with 3-10 held by whoever runs us (the cache lock, ctest, a CI runner) the hook
+    # fails with "Bad fd number". The subshell's copy of the lock goes; ours stays held.
+    ( for fd in /proc/self/fd/*; do
+        n=${fd##*/}
+        if [ "$n" -gt 2 ]; then eval "exec $n>&-" 2>/dev/null || true; fi
+      done
+      exec mmdebstrap --verbose --variant=minbase --mode=root --aptopt='Acquire::Retries "4"' \
+        --include="systemd-sysv,udev,kmod,${packages%,}" \
+        "$codename" "$tmp/root" "$sources" ) > "$tmp/mmdebstrap.log" 2>&1 ||
       { tail -n 40 "$tmp/mmdebstrap.log"; rm -rf "$tmp" "$sources" "$recipe"; fail "mmdebstrap of the root image failed (the Debian archive reachable?)"; }
     r=$tmp/root
     hil_module_tree "$r"

@@ -3,7 +3,8 @@
 # the second serial port, which the host's test reads and writes, it prints the service's
 # systemd state each time it changes and runs the host's commands: `stop` (SIGSTOP to the main
 # process, as a hang would), `journal` (the unit's log), `board` (the test drivers loaded at
-# boot and the gpio-sim chip's lines), `poweroff`.
+# boot and the gpio-sim chip's lines), `purge` (dpkg --purge of the package under the running
+# systemd, then what of it is left), `poweroff`.
 set -u
 tty=/dev/ttyS1
 stty -F "$tty" raw -echo 115200
@@ -29,6 +30,19 @@ while :; do
         say "board modules=$(lsmod | awk 'NR > 1 { print $1 }' | grep -xE 'vivid|gpio_sim|irq_sim|configfs' | sort | paste -sd,)" \
           "video0=$(cat /sys/class/video4linux/video0/name 2>/dev/null || echo none)" \
           "gpio=$chip:$( [ -c "/dev/$chip" ] && cat "$sim"/bank0/line*/name | paste -sd,)" ;;
+      purge)
+        out=$(dpkg --purge dfgap-edge 2>&1); rc=$?
+        [ "$rc" -eq 0 ] || printf '%s\n' "$out" | sed 's/^/BOOT: dpkg /' >&3
+        left=()
+        for f in /usr/bin/dfgap-edge /usr/share/dfgap-edge /etc/dfgap-edge /lib/systemd/system/dfgap-edge.service \
+                 /etc/systemd/system/multi-user.target.wants/dfgap-edge.service /lib/udev/rules.d/60-dfgap-edge-gpio.rules \
+                 /var/lib/dfgap-edge /var/log/dfgap-edge /usr/share/doc/dfgap-edge; do
+          [ -e "$f" ] || [ -L "$f" ] && left+=("$f")
+        done
+        getent passwd dfgap-edge >/dev/null && left+=(user)
+        process=$(pgrep -x dfgap-edge >/dev/null && echo running || echo none)
+        say "purge rc=$rc process=$process unit=$(systemctl show -p LoadState --value dfgap-edge.service)" \
+          "left=$( ((${#left[@]})) && (IFS=,; echo "${left[*]}") || echo none)" ;;
       poweroff) say "poweroff"; systemctl poweroff; exit 0 ;;
       "") ;;
       *) say "unknown command $cmd" ;;
