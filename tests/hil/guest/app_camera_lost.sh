@@ -10,50 +10,10 @@
 set -eu
 . /hil/tests/lib/gpio_sim.sh
 . /hil/tests/lib/modbus.sh
-make_sim_chip
-modprobe vivid n_devs=1 node_types=0x1  # one capture node, /dev/video0, webcam input
-[ -c /dev/video0 ] || { echo "no /dev/video0 after modprobe vivid"; exit 1; }
-model=$(grep '\.dfgap$' /hil/copied | head -1)
-[ -f "$model" ] || { echo "no model file among the copied ones: $(cat /hil/copied)"; exit 1; }
-for line in $TRIGGER $READY $BUSY $VALID $ERROR; do pull "$line" pull-down; done
-
-cat > /tmp/edge.toml <<TOML
-[model]
-path = "$model"
-[camera]
-source = "v4l2:/dev/video0"
-width = 320
-height = 180
-format = "YUYV"
-fps = 10
-[trigger]
-mode = "gpio"
-timeout_ms = 20000
-[modbus]
-port = $mb_port
-trigger_enabled_at_start = true
-latch_results = false
-[gpio]
-chip = "$chip"
-trigger_line = "dfgap-trigger"
-ready_line = "dfgap-ready"
-busy_line = "dfgap-busy"
-valid_line = "dfgap-valid"
-error_line = "dfgap-error"
-TOML
-
-dfgap-edge run -c /tmp/edge.toml > /tmp/edge.log 2>&1 &
-edge=$!
-show_log() { echo "---- dfgap-edge log"; cat /tmp/edge.log; echo "----"; }
-trap show_log EXIT
-alive() { kill -0 "$edge" 2>/dev/null || { echo "dfgap-edge exited"; exit 1; }; }
-limit=$(( $(ms) + 120000 ))
-until grep -q "online: trigger gpio" /tmp/edge.log; do
-  alive
-  [ "$(ms)" -lt "$limit" ] || { echo "dfgap-edge not online after 120 s"; exit 1; }
-  sleep 0.2
-done
-wait_for $READY 1
+. /hil/tests/lib/edge_run.sh
+edge_board
+edge_config "latch_results = false"
+edge_start
 expect $ERROR 0
 online=128 missed=16 error=32
 status() { mb -r 10 -c 1 | sed 's/^10=//; s/ $//'; }
