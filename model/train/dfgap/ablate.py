@@ -2,7 +2,7 @@
 
     /usr/bin/python3 -m dfgap.ablate --table 3|4|5 --data data/gapart-synth --runs runs/ablations
         [--stop-after 1500] [--control-seg CKPT] [--control-pose CKPT] [--threads 2]
-        [--seg-set train.lr=0.0005 --seg-iterations 10000]
+        [--seg-set train.lr=0.0005 --seg-iterations 10000] [--views N]
 
 Table 3: the mixture probability model on / off (segmentation AP). Table 4: self-supervised
 keypoints (K.P), keypoint depth (D.E) and spherical-harmonic encoding (S.H.E) on / off; with
@@ -17,15 +17,19 @@ started with --snapshot-at N on the same schedule can stand in for it: --control
 --control-pose). --seg-set / --seg-iterations give the segmentation variants the schedule of a
 shipped run that changed the config's (its train.lr, its --iterations), so that its snapshot is
 a fair control. Each step is skipped when its output exists, so an interrupted call
-resumes where it stopped (training itself resumes from its checkpoint).
+resumes where it stopped (training itself resumes from its checkpoint). --views N scores N
+evenly spaced views of each test split (dfgap.subset) instead of all of them.
 """
 
 import argparse
 import json
 import os
+import shlex
 import subprocess
 import sys
 from typing import Dict, List, Optional
+
+from .subset import subset_split
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TRAIN_DIR = os.path.dirname(HERE)
@@ -84,12 +88,15 @@ def variant_checkpoint(args, name: str, stage: str, overrides: List[str]) -> str
 
 
 def score(args, name: str, stage: str, ckpt: str) -> Dict:
-    out = os.path.join(args.runs, name + "-result.json")
+    suffix = "" if args.views is None else f"-{args.views}-views"
+    out = os.path.join(args.runs, name + suffix + "-result.json")
     if os.path.exists(out):
         with open(out) as f:
             return json.load(f)
-    preds = os.path.join(args.runs, name + "-preds.jsonl")
+    preds = os.path.join(args.runs, name + suffix + "-preds.jsonl")
     splits = [os.path.join(args.data, s) for s in ("test-seen", "test-unseen")]
+    if args.views is not None:
+        splits = [subset_split(s, args.views, os.path.join(args.runs, "splits")) for s in splits]
     cmd = [sys.executable, "-m", "dfgap.predict", "--out", preds, "--threads", str(args.threads)]
     cmd += ["--seg", ckpt] if stage == "seg" else ["--pose", ckpt, "--gt-masks"]
     for s in splits:
@@ -118,8 +125,10 @@ def schedule_text(args, table: int) -> str:
     return "the edge schedule with " + ", ".join(f"`{c}`" for c in changes)
 
 
-def table_markdown(table: int, rows: List, results: Dict[str, Dict], stop_after: int, schedule: str) -> str:
-    lines = [f"Trained {stop_after} iterations of {schedule} each; test-seen / test-unseen."]
+def table_markdown(table: int, rows: List, results: Dict[str, Dict], stop_after: int, schedule: str,
+                   views: Optional[int] = None) -> str:
+    scored = "test-seen / test-unseen" if views is None else f"{views} evenly spaced views of test-seen / test-unseen"
+    lines = [f"Trained {stop_after} iterations of {schedule} each; {scored}."]
     if table == 3:
         lines += ["", "| Variant | Seen AP | Seen AP50 | Unseen AP | Unseen AP50 |", "|---|---:|---:|---:|---:|"]
         for name, _, _, label in rows:
@@ -149,7 +158,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seg-set", action="append", default=[], metavar="KEY=VALUE",
                     help="config override for the segmentation variants (as dfgap.train --set)")
     ap.add_argument("--seg-iterations", type=int, help="schedule length of the segmentation variants")
-    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    ap.add_argument("--views", type=int, metavar="N", help="score N evenly spaced views of each test split")
+    argv = sys.argv[1:] if argv is None else argv
+    args = ap.parse_args(argv)
+    command = "/usr/bin/python3 -m dfgap.ablate " + " ".join(shlex.quote(a) for a in argv)
     args.runs = os.path.abspath(args.runs)
     args.data = os.path.abspath(args.data)
     os.makedirs(args.runs, exist_ok=True)
@@ -159,7 +171,8 @@ def main(argv=None) -> int:
             for name, stage, overrides, _ in TABLES[table]:
                 ckpt = variant_checkpoint(args, name, stage, overrides)
                 results[name] = score(args, name, stage, ckpt)
-            md = table_markdown(table, TABLES[table], results, args.stop_after, schedule_text(args, table))
+            md = table_markdown(table, TABLES[table], results, args.stop_after, schedule_text(args, table), args.views)
+            md += f"\nMade by (from model/train): `{command}`\n"
             path = os.path.join(args.runs, f"table{table}.md")
             with open(path, "w") as f:
                 f.write(md)

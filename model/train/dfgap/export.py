@@ -1,6 +1,7 @@
 """Turns trainer checkpoints into the model file the board runs (docs/model-format.md):
 
     /usr/bin/python3 -m dfgap.export --seg SEG_CHECKPOINT --pose POSE_CHECKPOINT --out FILE [--name NAME]
+    /usr/bin/python3 -m dfgap.export --seg SEG_CHECKPOINT --pose MODEL_FILE --out FILE
     /usr/bin/python3 -m dfgap.export --list FILE
 
 The paper trains the two stages separately, so a model file is assembled from up to two
@@ -12,7 +13,13 @@ format does not have). A checkpoint whose weights hold NaN or Inf is refused, si
 would run it without complaint and print garbage.
 
 Checkpoints are pickles (torch 1.13's weights_only loader rejects the floats in a config), so
-only export checkpoints you trust. Exit status: 0 done; 2 bad input, one line naming the file
+only export checkpoints you trust.
+
+Either stage may instead come from a float model file this exporter wrote (--pose old.dfgap):
+one stage retrained, the other kept as shipped, without its trainer checkpoint. Its tensors,
+config section, iteration and command are carried over unchanged (f16 -> f32 -> f16 is exact),
+and its source records the model file's digest with the checkpoint it came from. A quantized
+file is refused: its int8 tensors are not the trained weights. Exit status: 0 done; 2 bad input, one line naming the file
 and the problem; 1 the output could not be written.
 """
 
@@ -27,7 +34,7 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 import torch
 
-from .model_file import STAGES, ModelFile, ModelFileError, file_sha256, read_model, write_model
+from .model_file import MAGIC, STAGES, ModelFile, ModelFileError, file_sha256, read_model, write_model
 
 CHECKPOINT_FORMAT = "dfgap-checkpoint"
 PRODUCER = "dfgap.export"
@@ -83,6 +90,33 @@ def load_checkpoint(path: str, stage: str) -> Dict[str, Any]:
     return state
 
 
+def is_model_file(path: str) -> bool:
+    """Whether path starts with the model file's magic (a checkpoint is a zip or a pickle)."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(MAGIC)) == MAGIC
+    except OSError:
+        return False
+
+
+def stage_from_model_file(path: str, stage: str):
+    """(tensors, config, iteration, command, source) of `stage` in the float model file at path."""
+    with read_model(path) as m:
+        if m.quant:
+            raise InputError(f"{path}: a quantized model file; give the float one (or the checkpoint) as --{stage}")
+        if stage not in m.stages:
+            raise InputError(f"{path}: has no {stage} stage (stages: {', '.join(m.stages)})")
+        tensors = {k: np.array(v, dtype=np.float32) for k, v in m.tensors.items() if k.startswith(stage + ".")}
+        meta = m.meta
+        source: Dict[str, Any] = {"model_file_sha256": file_sha256(path)}
+        old = meta.get("sources", {}).get(stage) if isinstance(meta.get("sources"), dict) else None
+        if isinstance(old, dict):
+            source.update({k: copy.deepcopy(v) for k, v in old.items() if k != "model_file_sha256"})
+        it = meta.get("iteration", {}).get(stage) if isinstance(meta.get("iteration"), dict) else None
+        cmd = meta.get("command", {}).get(stage) if isinstance(meta.get("command"), dict) else None
+        return tensors, copy.deepcopy(m.config), it, cmd, source
+
+
 def stage_tensors(path: str, stage: str, state_dict: Dict[str, Any]) -> Dict[str, np.ndarray]:
     """The state_dict as float32 arrays named '<stage>.<key>'."""
     out: Dict[str, np.ndarray] = {}
@@ -115,6 +149,19 @@ def assemble(checkpoints: Dict[str, str], name: str):
                             "stages": stages, "iteration": {}, "command": {}, "sources": {}}
     for stage in stages:
         path = checkpoints[stage]
+        if is_model_file(path):
+            stage_tensors_, cfg, iteration, command, source = stage_from_model_file(path, stage)
+            tensors.update(stage_tensors_)
+            if config is None:
+                config = cfg
+            else:
+                config[stage] = cfg[stage]
+            if iteration is not None:
+                meta["iteration"][stage] = iteration
+            if command is not None:
+                meta["command"][stage] = command
+            meta["sources"][stage] = source
+            continue
         state = load_checkpoint(path, stage)
         tensors.update(stage_tensors(path, stage, state["model"]))
         cfg = state["config"]
@@ -185,8 +232,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     torch.set_num_threads(1)  # loading and converting is not worth a second core
     ap = _Parser(prog="dfgap.export", description=__doc__.split("\n\n")[0],
                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seg", metavar="CHECKPOINT", help="segmentation-stage trainer checkpoint")
-    ap.add_argument("--pose", metavar="CHECKPOINT", help="pose-stage trainer checkpoint")
+    ap.add_argument("--seg", metavar="CHECKPOINT", help="segmentation-stage trainer checkpoint (or a float "
+                                                        "model file holding the seg stage)")
+    ap.add_argument("--pose", metavar="CHECKPOINT", help="pose-stage trainer checkpoint (or a float model file "
+                                                         "holding the pose stage)")
     ap.add_argument("--out", metavar="FILE", help="the model file to write (atomically)")
     ap.add_argument("--name", help="model name stored in the file (default: FILE's name without extension)")
     ap.add_argument("--dtype", choices=["f32", "f16"], default="f32",

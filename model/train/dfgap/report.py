@@ -1,14 +1,15 @@
 """docs/results.md from a model file, in one command:
 
     /usr/bin/python3 -m dfgap.report --model model/dfgap-edge.dfgap [--data data/gapart-synth]
-        [--work runs/report] [--out docs/results.md] [--threads 2]
+        [--work runs/report] [--out docs/results.md] [--threads 2] [--views N]
 
 It runs the float pipeline (dfgap.predict) on val, test-seen and test-unseen; scores the two test
 splits with dfgap-eval (the paper's Tables 1 and 2); fits the uncertainty calibration on val and
 applies it to the test splits (dfgap.calibration, reliability plots); adds the ablation tables
 made by dfgap.ablate when they exist; and compares the result with the issue's targets. The data
 must be the benchmark the model was trained for: `dfgap-synth generate --out data/gapart-synth`
-makes it bit for bit (docs/dataset.md).
+makes it bit for bit (docs/dataset.md). --views N scores N evenly spaced views of each split
+instead of all of them (dfgap.subset), for a machine that cannot give prediction its hour.
 """
 
 import argparse
@@ -20,6 +21,7 @@ import sys
 from typing import Dict, List
 
 from .model_file import ModelFileError, file_sha256, read_model
+from .subset import subset_split
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TRAIN_DIR = os.path.dirname(HERE)
@@ -50,7 +52,7 @@ def predictions(args, split: str, log: str, gt_masks: bool = False) -> str:
     out = os.path.join(args.predictions, f"{split}{'-gt-masks' if gt_masks else ''}.jsonl")
     if not os.path.exists(out):
         sh([sys.executable, "-m", "dfgap.predict", "--model", args.model, "--split",
-            os.path.join(args.data, split), "--out", out, "--threads", str(args.threads)]
+            args.split[split], "--out", out, "--threads", str(args.threads)]
            + (["--gt-masks"] if gt_masks else []), log)
     return out
 
@@ -63,7 +65,7 @@ def score(args, preds: Dict[str, str], name: str, log: str):
                 shutil.copyfileobj(g, f)
     result_json = os.path.join(args.work, f"{name}-result.json")
     tables_md = os.path.join(args.work, f"{name}-tables.md")
-    sh([EVAL, "--gt", os.path.join(args.data, "test-seen"), "--gt", os.path.join(args.data, "test-unseen"),
+    sh([EVAL, "--gt", args.split["test-seen"], "--gt", args.split["test-unseen"],
         "--predictions", combined, "--json", result_json, "--markdown", tables_md], log)
     with open(result_json) as f:
         result = json.load(f)
@@ -96,6 +98,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=os.path.join(REPO, "docs", "results.md"))
     ap.add_argument("--ablations", default=os.path.join(REPO, "runs", "ablations"))
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--views", type=int, metavar="N", help="score N evenly spaced views of each split (default: all)")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
     for k in ("model", "data", "work", "out", "ablations"):
         setattr(args, k, os.path.abspath(getattr(args, k)))
@@ -107,7 +110,11 @@ def main(argv=None) -> int:
         with read_model(args.model) as m:
             meta, cfg = m.meta, m.config
         digest = file_sha256(args.model)
-        args.predictions = os.path.join(args.work, "predictions-" + digest[:16])
+        args.split = {s: os.path.join(args.data, s) for s in ("val", "test-seen", "test-unseen")}
+        if args.views is not None:
+            args.split = {s: subset_split(d, args.views, os.path.join(args.work, "splits")) for s, d in args.split.items()}
+        suffix = "" if args.views is None else f"-{args.views}-views"
+        args.predictions = os.path.join(args.work, "predictions-" + digest[:16] + suffix)
         os.makedirs(args.predictions, exist_ok=True)
         preds = {s: predictions(args, s, log) for s in ("val", "test-seen", "test-unseen")}
         gt_preds = {s: predictions(args, s, log, gt_masks=True) for s in ("val", "test-seen", "test-unseen")}
@@ -116,14 +123,14 @@ def main(argv=None) -> int:
         pose_tables = pose_tables[pose_tables.index("## Part pose errors"):]
 
         calib_dir = os.path.join(args.work, "calibration")
-        sh([sys.executable, "-m", "dfgap.calibration", "--gt", os.path.join(args.data, "val"),
+        sh([sys.executable, "-m", "dfgap.calibration", "--gt", args.split["val"],
             "--predictions", gt_preds["val"], "--out", os.path.join(calib_dir, "val"), "--fit"], log)
         fitted = os.path.join(calib_dir, "val", "calibration.json")
         calib_sections = []
         for s in ("val", "test-seen", "test-unseen"):
             d = os.path.join(calib_dir, s)
             if s != "val":
-                sh([sys.executable, "-m", "dfgap.calibration", "--gt", os.path.join(args.data, s),
+                sh([sys.executable, "-m", "dfgap.calibration", "--gt", args.split[s],
                     "--predictions", gt_preds[s], "--out", d, "--apply", fitted], log)
             for png in sorted(os.listdir(d)):
                 if png.endswith(".png"):
@@ -155,7 +162,8 @@ def main(argv=None) -> int:
             "data/gapart-synth`):",
             "",
             "```sh",
-            f"/usr/bin/python3 -m dfgap.report --model {rel(args.model)}",
+            f"/usr/bin/python3 -m dfgap.report --model {rel(args.model)}"
+            + ("" if args.views is None else f" --views {args.views}"),
             "```",
             "",
             "Training commands (recorded in the model file):",

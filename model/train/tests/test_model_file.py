@@ -17,7 +17,7 @@ import torch
 
 from dfgap import config as config_mod
 from dfgap import export
-from dfgap.model_file import ModelFileError, read_model, write_model
+from dfgap.model_file import ModelFileError, file_sha256, read_model, write_model
 
 torch.set_num_threads(1)
 
@@ -435,6 +435,54 @@ def test_export_half_precision(tmp_path, capsys):
     checkpoint(tmp_path / "big.pt", "seg", seg, cfg)
     rc, _, err = run_export(capsys, "--seg", tmp_path / "big.pt", "--out", tmp_path / "b.dfgm", "--dtype", "f16")
     assert rc == 2 and "seg.0.weight overflows float16" in err
+
+
+def test_export_keeps_a_stage_from_a_model_file(tmp_path, capsys):
+    # Retrain one stage, keep the other as shipped: the pose stage comes from the old f16 file,
+    # bit for bit, with its config, iteration and command, and its source names that file.
+    cfg = config_mod.preset("edge")
+    pose_cfg = config_mod.preset("edge")
+    pose_cfg["pose"]["vit_depth"] = 2
+    checkpoint(tmp_path / "seg-old.pt", "seg", tiny_seg(), cfg, iteration=5)
+    pose = torch.nn.Linear(3, 2)
+    checkpoint(tmp_path / "pose.pt", "pose", pose, pose_cfg, iteration=5000)
+    rc, _, err = run_export(capsys, "--seg", tmp_path / "seg-old.pt", "--pose", tmp_path / "pose.pt",
+                            "--out", tmp_path / "old.dfgm", "--dtype", "f16")
+    assert (rc, err) == (0, "")
+    torch.manual_seed(1)
+    seg = torch.nn.Sequential(torch.nn.Conv2d(3, 4, 3), torch.nn.BatchNorm2d(4), torch.nn.ReLU())
+    checkpoint(tmp_path / "seg.pt", "seg", seg, cfg, iteration=3000)
+    rc, out, err = run_export(capsys, "--seg", tmp_path / "seg.pt", "--pose", tmp_path / "old.dfgm",
+                              "--out", tmp_path / "new.dfgm", "--dtype", "f16")
+    assert (rc, err) == (0, "") and "(seg 6, pose 2)" in out
+    with read_model(tmp_path / "old.dfgm") as old, read_model(tmp_path / "new.dfgm") as new:
+        for k in ("pose.weight", "pose.bias"):
+            assert new.tensors[k].dtype == np.float16 and np.array_equal(new.tensors[k], old.tensors[k])
+        assert np.array_equal(new.tensors["seg.0.weight"], seg.state_dict()["0.weight"].numpy().astype(np.float16))
+        assert new.config["pose"] == pose_cfg["pose"] and new.config["seg"] == cfg["seg"]
+        assert new.meta["iteration"] == {"seg": 3000, "pose": 5000}
+        assert new.meta["command"]["pose"] == "/usr/bin/python3 -m dfgap.train --stage pose"
+        src = new.meta["sources"]["pose"]
+        assert src["model_file_sha256"] == file_sha256(tmp_path / "old.dfgm")
+        assert src["checkpoint_sha256"] == old.meta["sources"]["pose"]["checkpoint_sha256"]
+
+    rc, _, err = run_export(capsys, "--seg", tmp_path / "old.dfgm", "--pose", tmp_path / "seg.pt",
+                            "--out", tmp_path / "x.dfgm")
+    assert rc == 2 and "a 'seg' checkpoint, given as --pose" in err
+    rc, _, err = run_export(capsys, "--seg", tmp_path / "seg.pt", "--out", tmp_path / "s.dfgm")
+    assert rc == 0
+    rc, _, err = run_export(capsys, "--seg", tmp_path / "seg.pt", "--pose", tmp_path / "s.dfgm",
+                            "--out", tmp_path / "x.dfgm")
+    assert rc == 2 and "has no pose stage (stages: seg)" in err
+    rc, _, err = run_export(capsys, "--seg", model_path_of_quantized(tmp_path), "--out", tmp_path / "x.dfgm")
+    assert rc == 2 and "a quantized model file" in err
+
+
+def model_path_of_quantized(tmp_path):
+    tensors, cfg, m, quant = sample()
+    path = tmp_path / "q.dfgm"
+    write_model(path, tensors, cfg, m, quant)
+    return path
 
 
 def test_export_refuses_bad_input(tmp_path, capsys):
