@@ -15,9 +15,8 @@ build/quantize/dfgap-quantize --model model/weights/dfgap-edge.dfgap --calibrati
   --out model/weights/dfgap-edge-int8.dfgap --report "$out/report.json"
 
 # Float and int8 side by side through the application's replay, scored by the evaluator: every
-# 5th view of the synthetic test splits (100 each; generated here if missing, ~2 minutes), at a
-# score threshold of 0.01, since the shipped model scores every detection below its configured
-# 0.05 and would find nothing to compare (docs/results.md).
+# 5th view of the synthetic test splits (100 each; generated here if missing, ~2 minutes), with
+# the application's own settings (score threshold 0.05, 16 parts a frame): what the unit reports.
 data=${DFGAP_DATA:-data/gapart-synth}
 [ -f "$data/test-unseen/index.txt" ] || build/dataset/synth/dfgap-synth generate --out "$data" --splits test-seen test-unseen
 splits=()
@@ -34,7 +33,7 @@ for split in test-seen test-unseen; do
   done < "$sub/index.txt"
   splits+=("$sub")
 done
-printf '[model]\nscore_threshold = 0.01\n[log]\nlevel = "warn"\n' > "$out/eval.toml"
+printf '[log]\nlevel = "warn"\n' > "$out/eval.toml"
 for kind in float int8; do
   model=model/weights/dfgap-edge.dfgap
   [ "$kind" = int8 ] && model=model/weights/dfgap-edge-int8.dfgap

@@ -31,9 +31,8 @@ def num(v, digits=2):
 def accuracy(lines, f, q):
     lines += ["## Accuracy: float and int8 on the same views", "",
               "`dfgap-edge replay` of each model on every 5th view of the synthetic test splits (100 per split), "
-              "scored by the evaluator (`dfgap-eval`, docs/evaluation.md), at a score threshold of 0.01: the shipped "
-              "model scores every detection below its configured 0.05 (docs/results.md), which would leave nothing "
-              "to compare. AP in %, rotation error in degrees, translation error in cm (true positives at IoU 0.50); "
+              "scored by the evaluator (`dfgap-eval`, docs/evaluation.md), with the application's settings (score "
+              "threshold 0.05, at most 16 parts a frame). AP in %, rotation error in degrees, translation error in cm (true positives at IoU 0.50); "
               "delta = int8 - float. The issue's target: int8 within 1.0 AP50 and 0.5 degree of float.", "",
               "| Split | Views | AP50 float | AP50 int8 | delta | AP float | AP int8 | rotation float | rotation int8 "
               "| delta | translation 3D float | translation 3D int8 |",

@@ -1,6 +1,7 @@
 """dfgap-edge end to end: replay of the shipped views (splits and the shipped recording) scored
 by dfgap-eval, byte-identical results for the same input, a real Modbus client (pymodbus) reading
 the results the running loop publishes, SIGTERM mid-frame, the configuration's errors."""
+import json
 import os
 import re
 import signal
@@ -21,9 +22,12 @@ ROOT = Path(os.environ.get("DFGAP_SOURCE_DIR", Path(__file__).resolve().parents[
 TINY = ROOT / "tests/fixtures/tiny"
 RECORDING = ROOT / "tests/fixtures/recordings/test-views.dfrec"
 SPLITS = [TINY / "test-seen", TINY / "test-unseen"]
-# The shipped model scores every detection below its configured 0.05 (model/engine/graph/README.md):
-# at 0.01 the replay has parts, masks and poses to compare and to publish.
+# At 0.01 the model fills all 16 records (max_parts) on every view: the worst case the arena and
+# the register map hold, whatever the shipped weights score.
 CONFIG = '[model]\nscore_threshold = 0.01\n[modbus]\nport = 0\nbind = "127.0.0.1"\n[log]\nlevel = "info"\n'
+CLASSES = ["line_fixed_handle", "round_fixed_handle", "slider_button", "hinge_door", "slider_drawer", "slider_lid",
+           "hinge_lid", "hinge_knob", "hinge_handle"]
+INTRINSICS = "intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n"
 FRAMES_PROCESSED, FRAMES_DROPPED, SEGMENTATION_TIME, POSE_TIME = 22, 24, 28, 29
 
 
@@ -130,9 +134,11 @@ class EdgeTest(unittest.TestCase):
             self.assertGreater(regs[POSE_TIME], 0)
             rec = c.read_holding_registers(peer.FLOAT_RECORDS, 20, slave=1).registers
             self.assertEqual(peer.u32(rec, 0), peer.u32(regs, peer.RESULT_ID))  # the record's result id
-            self.assertEqual(rec[2], 2)  # slider_button, as the replay's predictions
             score = peer.f32(rec, 6)
-            self.assertTrue(0.01 <= score <= 0.05, score)
+            # Record 0 is the first part of the frame it came from, as replay finds it.
+            firsts = self.first_parts_of_the_recording()
+            self.assertTrue(any(rec[2] == CLASSES.index(c) and abs(score - s) <= 1e-6 * max(1.0, s) for c, s in firsts),
+                            f"record 0: class {rec[2]} score {score}; replay's first parts {firsts}")
             z = peer.f32(rec, 12 + 4)  # camera-frame position z; the float array is in mm
             self.assertTrue(1000 < z < 10000, z)
             print(f"modbus: result {peer.u32(regs, peer.RESULT_ID)}, {regs[peer.PART_COUNT]} parts, first score "
@@ -153,6 +159,17 @@ class EdgeTest(unittest.TestCase):
         segments = sorted(p.name for p in recording.iterdir())
         self.assertTrue(segments, "nothing recorded")
         self.assertFalse([s for s in segments if s.endswith(".open")], segments)  # the segment was closed
+
+    def first_parts_of_the_recording(self):
+        """(class, score) of the first part of each of the recording's frames, as replay gives them."""
+        out = self.dir / "first-parts"
+        if not (out / "predictions.jsonl").exists():
+            cfg = self.dir / "first-parts.toml"
+            cfg.write_text(CONFIG + "[camera]\n" + INTRINSICS)
+            r = edge("replay", "-c", cfg, RECORDING, "-o", out, "--no-overlays")
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        views = [json.loads(line) for line in (out / "predictions.jsonl").read_text().splitlines()]
+        return [(v["parts"][0]["class"], v["parts"][0]["score"]) for v in views if v["parts"]]
 
     def start_run(self, cfg):
         proc = subprocess.Popen([EDGE, "run", "-c", cfg], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

@@ -2,7 +2,8 @@
 
     /usr/bin/python3 -m dfgap.ablate --table 3|4|5 --data data/gapart-synth --runs runs/ablations
         [--stop-after 1500] [--control-seg CKPT] [--control-pose CKPT] [--threads 2]
-        [--seg-set train.lr=0.0005 --seg-iterations 10000] [--views N]
+        [--seg-set train.lr=0.0005 --seg-iterations 10000] [--views N] [--tables docs/results/ablations]
+        [--render]
 
 Table 3: the mixture probability model on / off (segmentation AP). Table 4: self-supervised
 keypoints (K.P), keypoint depth (D.E) and spherical-harmonic encoding (S.H.E) on / off; with
@@ -19,6 +20,11 @@ shipped run that changed the config's (its train.lr, its --iterations), so that 
 a fair control. Each step is skipped when its output exists, so an interrupted call
 resumes where it stopped (training itself resumes from its checkpoint). --views N scores N
 evenly spaced views of each test split (dfgap.subset) instead of all of them.
+
+The tables go to --tables (committed, docs/results/ablations/, where dfgap.report takes them
+from), the runs to --runs (not committed). --render writes the tables from the variants scored so
+far and trains nothing: a row not yet scored says so, and the same command without --render
+resumes it.
 """
 
 import argparse
@@ -87,9 +93,14 @@ def variant_checkpoint(args, name: str, stage: str, overrides: List[str]) -> str
     return final
 
 
+def result_path(args, name: str) -> str:
+    suffix = "" if args.views is None else f"-{args.views}-views"
+    return os.path.join(args.runs, name + suffix + "-result.json")
+
+
 def score(args, name: str, stage: str, ckpt: str) -> Dict:
     suffix = "" if args.views is None else f"-{args.views}-views"
-    out = os.path.join(args.runs, name + suffix + "-result.json")
+    out = result_path(args, name)
     if os.path.exists(out):
         with open(out) as f:
             return json.load(f)
@@ -132,6 +143,9 @@ def table_markdown(table: int, rows: List, results: Dict[str, Dict], stop_after:
     if table == 3:
         lines += ["", "| Variant | Seen AP | Seen AP50 | Unseen AP | Unseen AP50 |", "|---|---:|---:|---:|---:|"]
         for name, _, _, label in rows:
+            if name not in results:
+                lines.append(f"| {label} | not trained yet | | | |")
+                continue
             s, u = _group(results[name], "seen"), _group(results[name], "unseen")
             lines.append(f"| {label} | {_fmt(s.get('ap'))} | {_fmt(s.get('ap50'))} | {_fmt(u.get('ap'))} | "
                          f"{_fmt(u.get('ap50'))} |")
@@ -140,6 +154,9 @@ def table_markdown(table: int, rows: List, results: Dict[str, Dict], stop_after:
         lines += ["", head + " Seen rot (deg) | Seen trans 3D (cm) | Unseen rot (deg) | Unseen trans 3D (cm) |",
                   "|---|---:|---:|---:|---:|"]
         for name, _, _, label in rows:
+            if name not in results:
+                lines.append(f"| {label} | not trained yet | | | |")
+                continue
             s, u = _group(results[name], "seen"), _group(results[name], "unseen")
             lines.append(f"| {label} | {_fmt(s.get('rotation_deg'))} | {_fmt(s.get('translation_3d_cm'))} | "
                          f"{_fmt(u.get('rotation_deg'))} | {_fmt(u.get('translation_3d_cm'))} |")
@@ -159,21 +176,31 @@ def main(argv=None) -> int:
                     help="config override for the segmentation variants (as dfgap.train --set)")
     ap.add_argument("--seg-iterations", type=int, help="schedule length of the segmentation variants")
     ap.add_argument("--views", type=int, metavar="N", help="score N evenly spaced views of each test split")
+    ap.add_argument("--tables", default=os.path.join(REPO, "docs", "results", "ablations"),
+                    help="where the tables are written (dfgap.report reads them there)")
+    ap.add_argument("--render", action="store_true", help="write the tables from what is scored; train nothing")
     argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
     command = "/usr/bin/python3 -m dfgap.ablate " + " ".join(shlex.quote(a) for a in argv)
     args.runs = os.path.abspath(args.runs)
     args.data = os.path.abspath(args.data)
+    args.tables = os.path.abspath(args.tables)
     os.makedirs(args.runs, exist_ok=True)
     try:
         for table in args.table:
             results = {}
             for name, stage, overrides, _ in TABLES[table]:
+                if args.render:
+                    if os.path.exists(result_path(args, name)):
+                        with open(result_path(args, name)) as f:
+                            results[name] = json.load(f)
+                    continue
                 ckpt = variant_checkpoint(args, name, stage, overrides)
                 results[name] = score(args, name, stage, ckpt)
             md = table_markdown(table, TABLES[table], results, args.stop_after, schedule_text(args, table), args.views)
-            md += f"\nMade by (from model/train): `{command}`\n"
-            path = os.path.join(args.runs, f"table{table}.md")
+            md += f"\nMade by (from model/train): `{command.replace(' --render', '')}`\n"
+            os.makedirs(args.tables, exist_ok=True)
+            path = os.path.join(args.tables, f"table{table}.md")
             with open(path, "w") as f:
                 f.write(md)
             print(md)

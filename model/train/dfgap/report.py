@@ -96,7 +96,8 @@ def main(argv=None) -> int:
     ap.add_argument("--data", default=os.path.join(REPO, "data", "gapart-synth"))
     ap.add_argument("--work", default=os.path.join(REPO, "runs", "report"))
     ap.add_argument("--out", default=os.path.join(REPO, "docs", "results.md"))
-    ap.add_argument("--ablations", default=os.path.join(REPO, "runs", "ablations"))
+    ap.add_argument("--ablations", default=os.path.join(REPO, "docs", "results", "ablations"),
+                    help="the tables dfgap.ablate wrote")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--views", type=int, metavar="N", help="score N evenly spaced views of each split (default: all)")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
@@ -147,7 +148,7 @@ def main(argv=None) -> int:
                     ablation.append(f"### {title}\n\n{f.read().strip()}")
             else:
                 ablation.append(f"### {title}\n\nNot run yet: `/usr/bin/python3 -m dfgap.ablate --table {t}` "
-                                f"(from model/train; each variant trains 1500 iterations of the edge schedule).")
+                                f"(from model/train).")
 
         it = meta.get("iteration", {})
         cmds = meta.get("command", {})
