@@ -1,11 +1,12 @@
 // The RoI heads of the float graph against PyTorch: the shipped model end to end on the golden
 // input (tests/fixtures/tiny/test-seen, view 0; dfgap.golden run with --score-threshold 0.01,
-// as the early model's detections all score below the configured 0.05), its detections, their
+// which fills the 48-detection cap), its detections, their
 // 28 x 28 mask probabilities and the masks pasted into the view for the pose stage.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -23,9 +24,11 @@ constexpr double kBoxRelative = 1e-3;   // box coordinates: max |a - b| / max |b
 constexpr double kScoreAbsolute = 1e-3;
 constexpr double kMaskAbsolute = 1e-3;  // mask probabilities
 constexpr double kMinIoU = 0.99;        // pasted masks after the 0.5 threshold
-// Detections whose torch scores are this close may come out in either order: the shipped
-// model's 48 detections lie within 3e-4 of each other, neighbours as close as 9e-8.
-constexpr double kNearTie = 1e-6;
+// A detection matches a torch row whose score is this close (and detections this close may
+// come out in either order). The first edge model's 48 detections lay within 3e-4 of each other,
+// neighbours 9e-8 apart, its scores within 4.5e-8 of torch's; the shipped model's scores spread
+// over 0.01-0.9 and differ from torch's by up to 2.8e-6 (float32 logits summed in another order).
+constexpr double kNearTie = 1e-5;
 
 template <bool kXnnpack>
 class Heads : public ::testing::Test {
@@ -95,6 +98,30 @@ class Heads : public ::testing::Test {
       }
   }
 
+  // Why detection i found no torch row: the torch row of its label with the nearest box, and
+  // how far its box and score are.
+  static std::string nearest_torch_row(int i) {
+    const Tensor want_boxes = golden("det.boxes"), want_scores = golden("det.scores"), want_labels = golden("det.labels");
+    const float* gb = net_->graph.tensor(net_->detections.boxes).as<const float>();
+    const float* gs = net_->graph.tensor(net_->detections.scores).as<const float>();
+    const int32_t* gl = net_->graph.tensor(net_->detections.labels).as<const int32_t>();
+    int best = -1;
+    double best_d = 0;
+    for (int j = 0; j < static_cast<int>(want_scores.shape[0]); ++j) {
+      if (want_labels.as<const int32_t>()[j] != gl[i]) continue;
+      double d = 0;
+      for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double{gb[4 * i + c]} - want_boxes.as<const float>()[4 * j + c]));
+      if (best < 0 || d < best_d) best = j, best_d = d;
+    }
+    if (best < 0) return "torch has no detection of label " + std::to_string(gl[i]);
+    return "nearest torch row of label " + std::to_string(gl[i]) + ": " + std::to_string(best) + ", box " +
+           std::to_string(best_d) + " away (bound " + std::to_string(kBoxRelative * max_box_) + "), score " +
+           std::to_string(want_scores.as<const float>()[best]) + " (" +
+           std::to_string(std::abs(double{gs[i]} - want_scores.as<const float>()[best])) + " away)" +
+           (match_taken(best) ? ", already matched" : "");
+  }
+  static bool match_taken(int j) { return std::find(match_.begin(), match_.end(), j) != match_.end(); }
+
   static inline std::unique_ptr<ModelFile> golden_;
   static inline std::unique_ptr<ops::xnn::ThreadPool> pool_;
   static inline std::unique_ptr<testing::SegmentationNetwork> net_;
@@ -119,7 +146,8 @@ void Heads<kXnnpack>::same_detections() {
   int moved = 0;
   for (int i = 0; i < n; ++i) {
     const int j = match_[static_cast<size_t>(i)];
-    ASSERT_GE(j, 0) << "detection " << i << " (score " << gs[i] << ") is not among torch's near-tied rows";
+    ASSERT_GE(j, 0) << "detection " << i << " (score " << gs[i] << ") is not among torch's near-tied rows; "
+                    << nearest_torch_row(i);
     for (int c = 0; c < 4; ++c)
       box_diff = std::max(box_diff, std::abs(double{gb[4 * i + c]} - want_boxes.as<const float>()[4 * j + c]));
     score_diff = std::max(score_diff, std::abs(double{gs[i]} - want_scores.as<const float>()[j]));

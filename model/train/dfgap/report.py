@@ -163,7 +163,7 @@ def main(argv=None) -> int:
             "data/gapart-synth`):",
             "",
             "```sh",
-            f"/usr/bin/python3 -m dfgap.report --model {rel(args.model)}"
+            f"/usr/bin/python3 -m dfgap.report --model {os.path.relpath(args.model, TRAIN_DIR)}"
             + ("" if args.views is None else f" --views {args.views}"),
             "```",
             "",
