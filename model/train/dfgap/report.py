@@ -198,7 +198,9 @@ def main(argv=None) -> int:
         ]
         for s, md in calib_sections:
             lines += [f"### {s}", "", md.replace("\n# ", "\n#### ").replace("\n## ", "\n#### "), ""]
-        lines += ["## Ablations", "", *ablation, ""]
+        lines += ["## Ablations", ""]
+        for table in ablation:
+            lines += [table, ""]
         tmp = args.out + ".tmp"
         with open(tmp, "w") as f:
             f.write("\n".join(lines))
