@@ -93,18 +93,27 @@ def variant_checkpoint(args, name: str, stage: str, overrides: List[str]) -> str
     return final
 
 
-def result_path(args, name: str) -> str:
+def scored_path(args, name: str, what: str) -> str:
+    """runs/NAME[-N-views]-WHAT: a variant's predictions or result, by the views it is scored on."""
     suffix = "" if args.views is None else f"-{args.views}-views"
-    return os.path.join(args.runs, name + suffix + "-result.json")
+    return os.path.join(args.runs, f"{name}{suffix}-{what}")
+
+
+def scored(args, name: str) -> Optional[Dict]:
+    """The variant's result when it has been scored."""
+    path = scored_path(args, name, "result.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
 
 
 def score(args, name: str, stage: str, ckpt: str) -> Dict:
-    suffix = "" if args.views is None else f"-{args.views}-views"
-    out = result_path(args, name)
-    if os.path.exists(out):
-        with open(out) as f:
-            return json.load(f)
-    preds = os.path.join(args.runs, name + suffix + "-preds.jsonl")
+    done = scored(args, name)
+    if done is not None:
+        return done
+    out = scored_path(args, name, "result.json")
+    preds = scored_path(args, name, "preds.jsonl")
     splits = [os.path.join(args.data, s) for s in ("test-seen", "test-unseen")]
     if args.views is not None:
         splits = [subset_split(s, args.views, os.path.join(args.runs, "splits")) for s in splits]
@@ -117,8 +126,7 @@ def score(args, name: str, stage: str, ckpt: str) -> Dict:
     for s in splits:
         ev += ["--gt", s]
     run(ev + ["--predictions", preds, "--json", out], os.path.join(args.runs, name + ".log"))
-    with open(out) as f:
-        return json.load(f)
+    return scored(args, name)
 
 
 def _group(result: Dict, group: str) -> Dict:
@@ -191,9 +199,9 @@ def main(argv=None) -> int:
             results = {}
             for name, stage, overrides, _ in TABLES[table]:
                 if args.render:
-                    if os.path.exists(result_path(args, name)):
-                        with open(result_path(args, name)) as f:
-                            results[name] = json.load(f)
+                    done = scored(args, name)
+                    if done is not None:
+                        results[name] = done
                     continue
                 ckpt = variant_checkpoint(args, name, stage, overrides)
                 results[name] = score(args, name, stage, ckpt)

@@ -140,8 +140,21 @@ def stage_tensors(path: str, stage: str, state_dict: Dict[str, Any]) -> Dict[str
     return out
 
 
+def stage_from_checkpoint(path: str, stage: str):
+    """(tensors, config, iteration, command, source) of the trainer checkpoint at path."""
+    state = load_checkpoint(path, stage)
+    cfg = state["config"]
+    source: Dict[str, Any] = {"checkpoint_sha256": file_sha256(path)}
+    if isinstance(cfg.get("train"), dict):
+        source["train"] = copy.deepcopy(cfg["train"])
+    if isinstance(state.get("train_split"), str):
+        source["train_split"] = state["train_split"]
+    return (stage_tensors(path, stage, state["model"]), copy.deepcopy(cfg), state.get("iteration"),
+            state.get("command"), source)
+
+
 def assemble(checkpoints: Dict[str, str], name: str):
-    """(tensors, config, meta) for the model file from {stage: checkpoint path}."""
+    """(tensors, config, meta) for the model file from {stage: checkpoint or model file path}."""
     stages = [s for s in STAGES if s in checkpoints]
     tensors: Dict[str, np.ndarray] = {}
     config: Optional[Dict[str, Any]] = None
@@ -149,36 +162,18 @@ def assemble(checkpoints: Dict[str, str], name: str):
                             "stages": stages, "iteration": {}, "command": {}, "sources": {}}
     for stage in stages:
         path = checkpoints[stage]
-        if is_model_file(path):
-            stage_tensors_, cfg, iteration, command, source = stage_from_model_file(path, stage)
-            tensors.update(stage_tensors_)
-            if config is None:
-                config = cfg
-            else:
-                config[stage] = cfg[stage]
-            if iteration is not None:
-                meta["iteration"][stage] = iteration
-            if command is not None:
-                meta["command"][stage] = command
-            meta["sources"][stage] = source
-            continue
-        state = load_checkpoint(path, stage)
-        tensors.update(stage_tensors(path, stage, state["model"]))
-        cfg = state["config"]
-        # The first checkpoint gives every section; a later one only its own stage's.
+        read = stage_from_model_file if is_model_file(path) else stage_from_checkpoint
+        stage_tensors_, cfg, iteration, command, source = read(path, stage)
+        tensors.update(stage_tensors_)
+        # The first source gives every section; a later one only its own stage's.
         if config is None:
-            config = copy.deepcopy(cfg)
+            config = cfg
         else:
-            config[stage] = copy.deepcopy(cfg[stage])
-        if state.get("iteration") is not None:
-            meta["iteration"][stage] = state["iteration"]
-        if state.get("command") is not None:
-            meta["command"][stage] = state["command"]
-        source: Dict[str, Any] = {"checkpoint_sha256": file_sha256(path)}
-        if isinstance(cfg.get("train"), dict):
-            source["train"] = copy.deepcopy(cfg["train"])
-        if isinstance(state.get("train_split"), str):
-            source["train_split"] = state["train_split"]
+            config[stage] = cfg[stage]
+        if iteration is not None:
+            meta["iteration"][stage] = iteration
+        if command is not None:
+            meta["command"][stage] = command
         meta["sources"][stage] = source
     return tensors, config, meta
 
