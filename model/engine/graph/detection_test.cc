@@ -71,6 +71,13 @@ class Heads : public ::testing::Test {
   }
   static int detections() { return *net_->graph.tensor(net_->detections.count).as<const int32_t>(); }
 
+  // Max |a - b| over the four coordinates of two boxes.
+  static double box_distance(const float* a, const float* b) {
+    double d = 0;
+    for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double{a[c]} - b[c]));
+    return d;
+  }
+
   // match_[i]: the torch row of C++ detection i (same label, box and score within the bounds,
   // torch score within kNearTie of the C++ one), or -1.
   static void match_detections() {
@@ -88,8 +95,7 @@ class Heads : public ::testing::Test {
     std::vector<bool> taken(static_cast<size_t>(m));
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < m && match_[static_cast<size_t>(i)] < 0; ++j) {
-        double d = 0;
-        for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double{gb[4 * i + c]} - rb[4 * j + c]));
+        const double d = box_distance(gb + 4 * i, rb + 4 * j);
         if (!taken[static_cast<size_t>(j)] && gl[i] == rl[j] && d <= kBoxRelative * max_box_ &&
             std::abs(double{gs[i]} - rs[j]) <= kNearTie) {
           match_[static_cast<size_t>(i)] = j;
@@ -109,8 +115,7 @@ class Heads : public ::testing::Test {
     double best_d = 0;
     for (int j = 0; j < static_cast<int>(want_scores.shape[0]); ++j) {
       if (want_labels.as<const int32_t>()[j] != gl[i]) continue;
-      double d = 0;
-      for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double{gb[4 * i + c]} - want_boxes.as<const float>()[4 * j + c]));
+      const double d = box_distance(gb + 4 * i, want_boxes.as<const float>() + 4 * j);
       if (best < 0 || d < best_d) best = j, best_d = d;
     }
     if (best < 0) return "torch has no detection of label " + std::to_string(gl[i]);
@@ -148,8 +153,7 @@ void Heads<kXnnpack>::same_detections() {
     const int j = match_[static_cast<size_t>(i)];
     ASSERT_GE(j, 0) << "detection " << i << " (score " << gs[i] << ") is not among torch's near-tied rows; "
                     << nearest_torch_row(i);
-    for (int c = 0; c < 4; ++c)
-      box_diff = std::max(box_diff, std::abs(double{gb[4 * i + c]} - want_boxes.as<const float>()[4 * j + c]));
+    box_diff = std::max(box_diff, box_distance(gb + 4 * i, want_boxes.as<const float>() + 4 * j));
     score_diff = std::max(score_diff, std::abs(double{gs[i]} - want_scores.as<const float>()[j]));
     moved += j != i;
   }
