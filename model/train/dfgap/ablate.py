@@ -35,7 +35,7 @@ import subprocess
 import sys
 from typing import Dict, List, Optional
 
-from .subset import subset_split
+from .subset import subset_split, views_suffix
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TRAIN_DIR = os.path.dirname(HERE)
@@ -95,8 +95,7 @@ def variant_checkpoint(args, name: str, stage: str, overrides: List[str]) -> str
 
 def scored_path(args, name: str, what: str) -> str:
     """runs/NAME[-N-views]-WHAT: a variant's predictions or result, by the views it is scored on."""
-    suffix = "" if args.views is None else f"-{args.views}-views"
-    return os.path.join(args.runs, f"{name}{suffix}-{what}")
+    return os.path.join(args.runs, f"{name}{views_suffix(args.views)}-{what}")
 
 
 def scored(args, name: str) -> Optional[Dict]:

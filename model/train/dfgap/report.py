@@ -21,7 +21,7 @@ import sys
 from typing import Dict, List
 
 from .model_file import ModelFileError, file_sha256, read_model
-from .subset import subset_split
+from .subset import subset_split, views_suffix
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TRAIN_DIR = os.path.dirname(HERE)
@@ -114,8 +114,7 @@ def main(argv=None) -> int:
         args.split = {s: os.path.join(args.data, s) for s in ("val", "test-seen", "test-unseen")}
         if args.views is not None:
             args.split = {s: subset_split(d, args.views, os.path.join(args.work, "splits")) for s, d in args.split.items()}
-        suffix = "" if args.views is None else f"-{args.views}-views"
-        args.predictions = os.path.join(args.work, "predictions-" + digest[:16] + suffix)
+        args.predictions = os.path.join(args.work, "predictions-" + digest[:16] + views_suffix(args.views))
         os.makedirs(args.predictions, exist_ok=True)
         preds = {s: predictions(args, s, log) for s in ("val", "test-seen", "test-unseen")}
         gt_preds = {s: predictions(args, s, log, gt_masks=True) for s in ("val", "test-seen", "test-unseen")}

@@ -18,6 +18,12 @@ from dfgap_dataset import list_views  # noqa: E402
 FOLDERS = ("rgb", "depth", "segmentation", "metafile", "bbox")
 
 
+def views_suffix(n) -> str:
+    """"-N-views" for what is made from an N-view subset ("" for the whole split), so that results
+    of different samples never mix."""
+    return "" if n is None else f"-{n}-views"
+
+
 def evenly_spaced(names: List[str], n: int) -> List[str]:
     """n names spread over the list, its first included; all of them when n >= len(names)."""
     if n <= 0:
@@ -33,7 +39,7 @@ def subset_split(split: str, n: int, work: str) -> str:
     names = list_views(split)
     if n >= len(names):
         return split
-    out = os.path.join(work, f"{os.path.basename(os.path.normpath(split))}-{n}-views")
+    out = os.path.join(work, os.path.basename(os.path.normpath(split)) + views_suffix(n))
     index = "".join(v + "\n" for v in evenly_spaced(names, n))
     os.makedirs(out, exist_ok=True)
     for folder in FOLDERS:
