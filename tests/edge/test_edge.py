@@ -14,6 +14,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "plc"))
 import peer  # noqa: E402  (u32, f32 and the register addresses of docs/modbus.md)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "dataset" / "python"))
+from dfgap_dataset.views import CLASS_NAMES  # noqa: E402  (the register map's CLASS values index it)
 from pymodbus.client import ModbusTcpClient  # noqa: E402
 
 EDGE = os.environ.get("DFGAP_EDGE", "")
@@ -25,8 +27,6 @@ SPLITS = [TINY / "test-seen", TINY / "test-unseen"]
 # At 0.01 the model fills all 16 records (max_parts) on every view: the worst case the arena and
 # the register map hold, whatever the shipped weights score.
 CONFIG = '[model]\nscore_threshold = 0.01\n[modbus]\nport = 0\nbind = "127.0.0.1"\n[log]\nlevel = "info"\n'
-CLASSES = ["line_fixed_handle", "round_fixed_handle", "slider_button", "hinge_door", "slider_drawer", "slider_lid",
-           "hinge_lid", "hinge_knob", "hinge_handle"]
 INTRINSICS = "intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n"
 FRAMES_PROCESSED, FRAMES_DROPPED, SEGMENTATION_TIME, POSE_TIME = 22, 24, 28, 29
 
@@ -86,7 +86,7 @@ class EdgeTest(unittest.TestCase):
         names.write_text("".join((s / "index.txt").read_text() for s in SPLITS))
         # The recording carries no camera: the pose stage gets the fixture's from the configuration.
         cfg = self.dir / "rec.toml"
-        cfg.write_text(CONFIG + "[camera]\nintrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n")
+        cfg.write_text(CONFIG + "[camera]\n" + INTRINSICS)
         r = edge("replay", "-c", cfg, RECORDING, "-o", rec, "--names", names, "--gt", SPLITS[0], "--gt", SPLITS[1],
                  "--no-overlays")
         self.assertEqual(r.returncode, 0, r.stderr)
@@ -98,7 +98,7 @@ class EdgeTest(unittest.TestCase):
         cfg = self.dir / "run.toml"
         cfg.write_text(CONFIG.replace('level = "info"', 'level = "info"\nstats_interval_s = 1') +
                        f'[camera]\nsource = "replay:{RECORDING}"\nloop = true\nwidth = 320\nheight = 320\n'
-                       f'intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n'
+                       + INTRINSICS +
                        f'[record]\nenabled = true\ndir = "{recording}"\n')
         proc = subprocess.Popen([EDGE, "run", "-c", cfg], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 cwd=ROOT)
@@ -137,7 +137,7 @@ class EdgeTest(unittest.TestCase):
             score = peer.f32(rec, 6)
             # Record 0 is the first part of the frame it came from, as replay finds it.
             firsts = self.first_parts_of_the_recording()
-            self.assertTrue(any(rec[2] == CLASSES.index(c) and abs(score - s) <= 1e-6 * max(1.0, s) for c, s in firsts),
+            self.assertTrue(any(rec[2] == CLASS_NAMES.index(c) and abs(score - s) <= 1e-6 * max(1.0, s) for c, s in firsts),
                             f"record 0: class {rec[2]} score {score}; replay's first parts {firsts}")
             z = peer.f32(rec, 12 + 4)  # camera-frame position z; the float array is in mm
             self.assertTrue(1000 < z < 10000, z)
@@ -188,7 +188,7 @@ class EdgeTest(unittest.TestCase):
     def test_modbus_trigger_handshake_through_the_loop(self):
         cfg = self.dir / "trigger.toml"
         cfg.write_text(CONFIG + f'[camera]\nsource = "replay:{RECORDING}"\nloop = true\npaced = true\n'
-                       f'intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n'
+                       + INTRINSICS +
                        '[trigger]\nmode = "modbus"\n')
         proc, port, log = self.start_run(cfg)
         try:
