@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <sys/un.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -115,7 +116,17 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
   std::atomic<bool> stop{false};
   EdgeLoop loop(loop_options(config), **src, **converter, **perception, publisher, **plc, nullptr, nullptr);
   ServiceHealth health(notifier, **plc, HealthOptions{.heartbeat_ms = config.modbus.handshake.heartbeat_ms}, stop);
-  loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });
+  // When each frame came out of the model (the publishing thread writes, this one reads after
+  // run() returns; reserved, so the hook does not allocate).
+  std::vector<int64_t> processed_ns;
+  processed_ns.reserve(2 * kFramesEachSide);
+  uint64_t processed = 0;
+  loop.set_pass_hook([&](const LoopProgress& p) {
+    const int64_t now = monotonic_ns();
+    health.on_pass(p, now);
+    if (p.processed > processed && processed_ns.size() < processed_ns.capacity()) processed_ns.push_back(now);
+    processed = p.processed;
+  });
   const int64_t t0 = monotonic_ns();
   ASSERT_TRUE(loop.run(stop).ok());  // the recording ends
   std::this_thread::sleep_for(milliseconds(200));
@@ -125,9 +136,16 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
   ::unsetenv("WATCHDOG_USEC");
   std::filesystem::remove_all(dir);
 
-  // The silence, by the recording's own pace: frames end 3 s in, come back 8 s in.
-  const int64_t silence_from = t0 + kFramesEachSide * kFrameGapMs * 1000000;
-  const int64_t silence_to = silence_from + kSilenceMs * 1000000;
+  // The silence, by the recording's own pace: frames end 3 s in, come back 8 s in. The loop's
+  // progress stops when the last frame before it is out of the model, which is later than its
+  // capture by a frame's inference time (hundreds of ms with a model that finds parts, more on a
+  // loaded machine): the silence as the health check sees it starts there.
+  const int64_t silence_to = t0 + (kFramesEachSide * kFrameGapMs + kSilenceMs) * 1000000;
+  int64_t last_progress = t0;
+  for (int64_t t : processed_ns)
+    if (t < silence_to) last_progress = std::max(last_progress, t);
+  const int64_t silence_from = last_progress;
+  ASSERT_GE(silence_to - silence_from, int64_t{3'000'000'000}) << "the loop's progress ran into the silence";
   std::vector<int64_t> before, during, after;
   int stalled = 0, ready = 0;
   for (const Received& r : received) {
@@ -135,8 +153,13 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
     if (r.text.find("stalled for") != std::string::npos && r.text.find("no frame from the camera") != std::string::npos)
       if (++stalled == 1) std::printf("%s\n", r.text.c_str());
     if (r.text.rfind("WATCHDOG=1", 0) != 0) continue;
-    // A keep-alive up to one interval into the silence is for frames from before it.
-    (r.t_ns < silence_from + 600'000'000 ? before : r.t_ns < silence_to ? during : after).push_back(r.t_ns);
+    // The first keep-alive after the last progress is the one that reports it (it comes up to an
+    // interval and a pass later); any other in the silence would be a keep-alive without progress.
+    const bool reports_last_progress = r.t_ns >= silence_from && (before.empty() || before.back() < silence_from);
+    (r.t_ns < silence_from || (reports_last_progress && r.t_ns < silence_to) ? before
+     : r.t_ns < silence_to                                                  ? during
+                                                                            : after)
+        .push_back(r.t_ns);
   }
   std::printf("keep-alives: %zu while frames flow, %zu while the camera is silent, %zu after; %d stall status lines\n",
               before.size(), during.size(), after.size(), stalled);
