@@ -79,7 +79,7 @@ set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CO
 foreach(edge_hil_test app_gpio_trigger app_camera_lost)
   add_test(NAME hil_${edge_hil_test}
            COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh ${edge_hil_test}
-                   --copy ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge-int8.dfgap $<TARGET_FILE:dfgap-edge> mbpoll)
+                   --data ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge-int8.dfgap $<TARGET_FILE:dfgap-edge> mbpoll)
   set_tests_properties(hil_${edge_hil_test} PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
 endforeach()
 

@@ -136,16 +136,20 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
   ::unsetenv("WATCHDOG_USEC");
   std::filesystem::remove_all(dir);
 
-  // The silence, by the recording's own pace: frames end 3 s in, come back 8 s in. The loop's
-  // progress stops when the last frame before it is out of the model, which is later than its
-  // capture by a frame's inference time (hundreds of ms with a model that finds parts, more on a
-  // loaded machine): the silence as the health check sees it starts there.
-  const int64_t silence_to = t0 + (kFramesEachSide * kFrameGapMs + kSilenceMs) * 1000000;
-  int64_t last_progress = t0;
-  for (int64_t t : processed_ns)
-    if (t < silence_to) last_progress = std::max(last_progress, t);
-  const int64_t silence_from = last_progress;
-  ASSERT_GE(silence_to - silence_from, int64_t{3'000'000'000}) << "the loop's progress ran into the silence";
+  // The silence as the health check sees it, on its own clock: the longest stretch without a
+  // frame out of the model. It starts when the last frame before the camera's gap is out (later
+  // than its capture by a frame's inference time) and ends when the first one after it is out,
+  // so it holds whatever the machine's speed, the pacing's origin or the frames the latest-frame
+  // policy dropped.
+  ASSERT_GE(processed_ns.size(), 2u);
+  int64_t silence_from = t0, silence_to = processed_ns.front();
+  for (size_t i = 1; i < processed_ns.size(); ++i)
+    if (processed_ns[i] - processed_ns[i - 1] > silence_to - silence_from)
+      silence_from = processed_ns[i - 1], silence_to = processed_ns[i];
+  // The camera's 5 s gap less a frame's inference on either side: at least 3 s unless a frame
+  // takes over a second, which the loop would then show as its own stall.
+  ASSERT_GE(silence_to - silence_from, int64_t{3'000'000'000}) << "no silence seen in the loop's progress";
+  ASSERT_LE(silence_to - silence_from, int64_t{kSilenceMs + 3000} * 1000000) << "the loop stalled beyond the camera's gap";
   std::vector<int64_t> before, during, after;
   int stalled = 0, ready = 0;
   for (const Received& r : received) {

@@ -3,12 +3,13 @@
 # busybox initramfs and runs one guest test from tests/hil/guest/ against real kernel drivers
 # (Debian's vivid and configfs; gpio-sim, irq_sim and vimc built out of tree). Usage:
 #
-#   tests/hil/hil.sh TEST [--copy PATH]... [BINARY...]
+#   tests/hil/hil.sh TEST [--copy PATH]... [--data FILE]... [BINARY...]
 #
 # BINARY files (and the shared libraries ldd names for them) are copied into the guest's
-# /hil/bin; a --copy PATH (a file, or a shared object or program whose libraries come along) goes
-# to the same path in the guest (libcamera's IPA modules and their data, a model file), and the
-# guest's /hil/copied lists those paths, one a line. Guest tests share helpers from guest/lib/
+# /hil/bin; a --copy PATH (a system file, or a shared object or program whose libraries come
+# along) goes to the same path in the guest (libcamera's IPA modules and their data); a --data
+# FILE (a model file) goes to the guest's /hil/data/<its name>, whatever the checkout's path (the
+# guest mounts a tmpfs on /tmp). The guest's /hil/copied lists the guest's paths, one a line. Guest tests share helpers from guest/lib/
 # (in the guest: /hil/tests/lib/). Every module lives in
 # the guest's /lib/modules/<version> with a modules.dep, so guest tests load what they need with
 # modprobe (and can rmmod and modprobe again). Exit status: 0 PASS, 1 FAIL, 77 when this machine
@@ -54,7 +55,7 @@ exec 9>&-
 #    paths and contents; OpenCV alone brings some 200 MB) and kept for a week since last use.
 run=$(mktemp -d)
 trap 'rm -rf "$run"' EXIT
-mkdir -p "$run/root/hil/bin" "$run/root/hil/tests"
+mkdir -p "$run/root/hil/bin" "$run/root/hil/tests" "$run/root/hil/data"
 cp "$here"/guest/*.sh "$run/root/hil/tests/"
 cp -r "$here/guest/lib" "$run/root/hil/tests/lib"
 : > "$run/root/hil/copied"
@@ -68,10 +69,23 @@ while [ $# -gt 0 ]; do
     src=${2:?--copy needs a path}
     shift 2
     [ -e "$src" ] || fail "--copy: no $src"
+    case "$src" in /tmp/* | /run/* | /proc/* | /sys/* | /dev/* | *' '*)
+      fail "--copy: $src would be hidden in the guest or has a space; use --data" ;;
+    esac
     mkdir -p "$run/root$(dirname "$src")"
     cp -L "$src" "$run/root$src"
     echo "$src" >> "$run/root/hil/copied"
     with_libraries "$src"
+    continue
+  fi
+  if [ "$1" = --data ]; then
+    src=${2:?--data needs a file}
+    shift 2
+    [ -f "$src" ] || fail "--data: no file $src"
+    name=$(basename "$src")
+    [ ! -e "$run/root/hil/data/$name" ] || fail "--data: two files named $name"
+    cp -L "$src" "$run/root/hil/data/$name"
+    echo "/hil/data/$name" >> "$run/root/hil/copied"
     continue
   fi
   bin=$(command -v "$1" || echo "$1")  # a bare name is looked up on PATH

@@ -2,7 +2,7 @@
 # they share (vivid streaming, the gpio-sim chip with every line pulled down, the copied model),
 # the service's configuration in GPIO trigger mode on those lines, and its start up to READY.
 
-# Sets $model (the .dfgap file copied in with --copy) and $chip (make_sim_chip).
+# Sets $model (the .dfgap file copied in with --data, under /hil/data) and $chip (make_sim_chip).
 edge_board() {
   make_sim_chip
   modprobe vivid n_devs=1 node_types=0x1  # one capture node, /dev/video0, webcam input
