@@ -74,8 +74,9 @@ class GraphBuilder {
                      StepFactory make);
   // Keeps the tensor alive to the end of the graph: what the caller reads after run().
   void output(TensorId id);
-  const Shape& shape(TensorId id) const { return tensors_[static_cast<size_t>(id)].shape; }
-  const std::string& name(TensorId id) const { return tensors_[static_cast<size_t>(id)].request.name; }
+  // By value: every tensor() call may move the entries, so a reference would dangle.
+  Shape shape(TensorId id) const { return tensors_[static_cast<size_t>(id)].shape; }
+  std::string name(TensorId id) const { return tensors_[static_cast<size_t>(id)].request.name; }
   // The index the next step added will have.
   size_t step_count() const { return steps_.size(); }
   // Storage for weights made at setup (folded batch norms), owned by the graph once built.

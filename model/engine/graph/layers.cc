@@ -79,7 +79,7 @@ Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, Te
     wt.data = wf;
     bias.data = bf;
   }
-  const Shape& in = graph.shape(x);
+  const Shape in = graph.shape(x);
   if (in.rank != 4 || in[3] != wt.shape[3] * p.groups || cout % p.groups)
     return Error{conv + ".weight " + std::to_string(cout) + "x" + std::to_string(wt.shape[1]) + "x" +
                  std::to_string(wt.shape[2]) + "x" + std::to_string(wt.shape[3]) + " (groups " +
@@ -174,7 +174,7 @@ Result<TensorId> Layers::layernorm(const std::string& norm, float eps, TensorId 
   if (!g) return g.error();
   Result<Tensor> b = weight(norm + ".bias");
   if (!b) return b.error();
-  const Shape& s = graph.shape(x);
+  const Shape s = graph.shape(x);
   if (!(g->shape == Shape{s[s.rank - 1]}) || !(b->shape == g->shape))
     return Error{norm + ": expected " + std::to_string(s[s.rank - 1]) + " channels"};
   const TensorId y = graph.tensor(norm, s);
@@ -223,7 +223,7 @@ Result<TensorId> Layers::roll(TensorId x, ops::RollAxis axis, int sign) {
 
 Result<TensorId> Layers::concat(TensorId a, TensorId b) {
   Shape s = graph.shape(a);
-  const Shape& sb = graph.shape(b);
+  const Shape sb = graph.shape(b);
   if (s.rank != sb.rank) return Error{"concat " + graph.name(a) + ", " + graph.name(b) + ": ranks differ"};
   s[s.rank - 1] += sb[sb.rank - 1];
   const TensorId y = graph.tensor("cat(" + graph.name(a) + ", " + graph.name(b) + ")", s);

@@ -186,7 +186,7 @@ void LiveLayers::add_into(const std::string& name, TensorId a, TensorId b) {
 
 Result<TensorId> LiveLayers::concat(const std::string& name, TensorId a, TensorId b) {
   Shape s = graph().shape(a);
-  const Shape& sb = graph().shape(b);
+  const Shape sb = graph().shape(b);
   if (s.rank != sb.rank || s[0] != sb[0]) return Error{name + ": " + graph().name(a) + " and " + graph().name(b) + " do not concatenate"};
   s[s.rank - 1] += sb[sb.rank - 1];
   const TensorId y = graph().tensor(name, s);

@@ -125,7 +125,7 @@ Result<DenseWeights> dense_weights(const Layers& l, const std::string& module, i
 
 Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const DenseWeights& w, TensorId x, TensorId count,
                                   bool relu) {
-  const Shape& in = l.graph.shape(x);
+  const Shape in = l.graph.shape(x);
   const int64_t per_row = in.rank >= 2 ? in.elements() / in[0] : 0;
   if (w.weight.shape.rank != 2 || per_row != w.weight.shape[1])
     return Error{w.module + ".weight: does not take the " + std::to_string(per_row) + " inputs per row of " +
@@ -157,7 +157,7 @@ Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const Dens
 
 Result<TensorId> live_rows_conv(Layers& l, const std::string& name, const DenseWeights& w, TensorId x, TensorId count,
                                 ops::Conv2dParams p) {
-  const Shape& in = l.graph.shape(x);
+  const Shape in = l.graph.shape(x);
   if (w.weight.shape.rank != 4 || in.rank != 4 || in[3] != w.weight.shape[3] * p.groups)
     return Error{w.module + ".weight: does not take the " + std::to_string(in[in.rank - 1]) + " channels of " +
                  l.graph.name(x)};

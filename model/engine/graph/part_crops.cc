@@ -21,7 +21,7 @@ Result<PartCrops> add_part_crops(GraphBuilder& b, const nlohmann::json& pose, co
   if (size < 1 || !(context > 0)) return Error{"pose config: crop_size and crop_context must be positive"};
   const int h = camera.height, w = camera.width;
   if (h < 1 || w < 1 || !(camera.fx > 0) || !(camera.fy > 0)) return Error{"part crops: camera size and focal lengths must be positive"};
-  const Shape& ms = b.shape(in.masks);
+  const Shape ms = b.shape(in.masks);
   const int64_t P = ms[0];
   if (!(b.shape(in.image) == Shape{h, w, 3}) || !(ms == Shape{P, h, w}) || !(b.shape(in.classes) == Shape{P}) ||
       !(b.shape(in.count) == Shape{1}))

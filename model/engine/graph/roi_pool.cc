@@ -13,12 +13,12 @@ namespace dfgap::engine::graph {
 Result<TensorId> add_roi_pool(Layers& l, const std::string& name, std::span<const TensorId> levels, int image_size,
                               TensorId boxes, TensorId count, int pooled) {
   if (levels.size() != kRoiLevels) return Error{name + ": needs " + std::to_string(kRoiLevels) + " pyramid levels"};
-  const Shape& b = l.graph.shape(boxes);
+  const Shape b = l.graph.shape(boxes);
   if (b.rank != 2 || b[1] != 4 || b[0] < 1) return Error{name + ": boxes must be [rows, 4]"};
   const int64_t channels = l.graph.shape(levels[0])[3];
   std::array<float, kRoiLevels> scales{};
   for (size_t i = 0; i < levels.size(); ++i) {
-    const Shape& s = l.graph.shape(levels[i]);
+    const Shape s = l.graph.shape(levels[i]);
     if (s.rank != 4 || s[0] != 1 || s[3] != channels || s[1] != s[2])
       return Error{name + ": pyramid level " + l.graph.name(levels[i]) + " must be [1, H, H, " +
                    std::to_string(channels) + "]"};

@@ -65,7 +65,7 @@ Result<TensorId> lo2(Layers& l, const std::string& m, float eps, TensorId x) {
 }  // namespace
 
 Result<RollingUNetOutputs> add_rolling_unet(Layers& l, const std::string& prefix, float eps, TensorId x) {
-  const Shape& s = l.graph.shape(x);
+  const Shape s = l.graph.shape(x);
   if (s.rank != 4 || s[0] != 1 || s[1] % 16 || s[2] % 16)
     return Error{prefix + ": needs a [1, H, W, C] input with H and W divisible by 16"};
   const std::string m = prefix + ".";

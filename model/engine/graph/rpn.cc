@@ -60,7 +60,7 @@ Result<RpnOutputs> add_rpn(Layers& l, const nlohmann::json& seg, std::span<const
     if (!logits) return logits.error();
     Result<TensorId> deltas = l.conv(m + ".bbox_pred", "", *t, {});
     if (!deltas) return deltas.error();
-    const Shape& g = l.graph.shape(*logits);
+    const Shape g = l.graph.shape(*logits);
     const size_t a = level_sizes.size() * std::size(kAspectRatios);
     if (static_cast<size_t>(g[3]) != a || static_cast<size_t>(l.graph.shape(*deltas)[3]) != 4 * a)
       return Error{m + ": " + std::to_string(a) + " anchors per location need as many logits and 4 x as many deltas"};

@@ -54,7 +54,7 @@ Result<TensorId> tokens(LiveLayers& l, TensorId patches, int dim) {
   if (!cls) return cls.error();
   Result<Tensor> pos = l.weight("pose.vit.pos_embed");
   if (!pos) return pos.error();
-  const Shape& ps = l.graph().shape(patches);
+  const Shape ps = l.graph().shape(patches);
   const int64_t count = ps[1] * ps[2] + 1;
   if (!(cls->shape == Shape{1, 1, dim})) return Error{"pose.vit.cls_token: expected 1x1x" + std::to_string(dim)};
   if (!(pos->shape == Shape{1, count, dim}))
@@ -86,7 +86,7 @@ Status block(LiveLayers& l, const std::string& m, int heads, TensorId x) {
   if (!h) return h.error();
   Result<TensorId> qkv = l.linear(m + ".attn.qkv", *h);
   if (!qkv) return qkv.error();
-  const Shape& s = l.graph().shape(x);
+  const Shape s = l.graph().shape(x);
   const int64_t tokens = s[1], dim = s[2];
   if (heads < 1 || dim % heads) return Error{m + ": " + std::to_string(dim) + " channels do not split into " + std::to_string(heads) + " heads"};
   const TensorId scratch = l.graph().tensor(m + ".attn.scratch", Shape{tokens + dim / heads});
@@ -125,7 +125,7 @@ Result<VitOutputs> add_vit(LiveLayers& l, const nlohmann::json& pose, TensorId c
     return Error{std::string("pose config: ") + e.what()};
   }
   if (patch < 1 || size % patch) return Error{"pose config: crop_size " + std::to_string(size) + " is not a multiple of the patch " + std::to_string(patch)};
-  const Shape& cs = l.graph().shape(crops);
+  const Shape cs = l.graph().shape(crops);
   if (!(cs == Shape{l.max_parts, size, size, 3}))
     return Error{"pose crops: expected " + std::to_string(l.max_parts) + "x" + std::to_string(size) + "x" +
                  std::to_string(size) + "x3 NHWC"};
