@@ -3,12 +3,12 @@
 // and every C library too, on every thread) in a window, for tests that prove a path allocates
 // nothing. A free counts too: in a loop it means an allocation somewhere. Not counted: mmap or
 // brk called directly, and the stack. It defines malloc itself: include it
-// in exactly one file of a test binary, never in a library. Under AddressSanitizer (which owns
+// in exactly one file of a test binary, never in a library. Under Address- or ThreadSanitizer (which own
 // malloc) nothing is interposed and kAvailable is false: callers skip their checks.
 #include <atomic>
 #include <cstddef>
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define DFGAP_MALLOC_COUNTER 0
 #else
 #define DFGAP_MALLOC_COUNTER 1

@@ -1,11 +1,54 @@
 #!/usr/bin/env bash
-# The C++ tests under AddressSanitizer, LeakSanitizer and UndefinedBehaviorSanitizer, in
-# build-asan/ (about 10 minutes from scratch on 2 cores; not part of .ci/run).
+# The C++ under the sanitizers, part of the test command (deploy/test.sh; times in README.md):
+#   build-asan: AddressSanitizer, LeakSanitizer and UndefinedBehaviorSanitizer over every
+#     GoogleTest case (the ctest labels of the layers), any report failing its test;
+#   build-tsan: ThreadSanitizer over the threaded code: the latest-value hand-off, the edge
+#     loop's three threads (the slot pipeline, the service's health check on the real loop), and
+#     the programs under their real peers: dfgap-edge's loop with a pymodbus client and SIGTERM
+#     (tests/edge), the Modbus TCP and RTU servers' threads under pymodbus and mbpoll (tests/plc).
+# Not here: the emulated-machine and boot tests (the guest runs the release binary; qemu's own
+# time is the cost, not the code), the Python model tests (no C++), the service and package
+# tests (the release .deb). Both builds go through ccache like the main one. Needs
+# deploy/setup.sh's packages (deploy/test.sh runs it first).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-bash deploy/setup.sh
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo --log-level=WARNING \
-  -DCMAKE_CXX_FLAGS='-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined'
+now() { date +%s.%N; }
+since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.0f", b - a }'; }
+
+launcher=()
+if command -v ccache >/dev/null; then
+  export CCACHE_BASEDIR=$root
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
+werror=OFF
+[ -n "${CI:-}" ] && werror=ON
+layers='^(common|dataset|eval|model|hal|quantize|app|tests)$'
+
+configure() {  # DIR FLAGS
+  cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDFGAP_WERROR="$werror" "${launcher[@]}" \
+    --log-level=WARNING -DCMAKE_CXX_FLAGS="$2" -DCMAKE_C_FLAGS="$2" \
+    -DCMAKE_EXE_LINKER_FLAGS="$2" -DCMAKE_SHARED_LINKER_FLAGS="$2"
+}
+
+t=$(now)
+configure build-asan '-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined'
 cmake --build build-asan -j"$(nproc)"
-ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan -j2 -E python --output-on-failure
+echo "sanitize: asan build $(since "$t") s"
+t=$(now)
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan -j2 -L "$layers" --output-on-failure
+echo "sanitize: asan tests $(since "$t") s"
+
+t=$(now)
+configure build-tsan '-fsanitize=thread -fno-omit-frame-pointer'
+cmake --build build-tsan -j"$(nproc)" --target common_test edge_slot_pipeline_test edge_service_health_test \
+  dfgap-edge dfgap-plc-demo dfgap-eval
+echo "sanitize: tsan build $(since "$t") s"
+t=$(now)
+# XNNPACK's pool is pthreadpool, uninstrumented: its hand-offs are invisible to TSan. The loop's
+# threads are ours; the model runs on one thread here (the configs' xnnpack threads = 1).
+TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+  ctest --test-dir build-tsan -j2 --output-on-failure \
+  -R '^(LatestSlot\.|SlotPipeline\.|ServiceHealth\.|edge_|plc_modbus_)'
+echo "sanitize: tsan tests $(since "$t") s"

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "common/json_fields.h"
+#include "common/shell_quote.h"
 #include "eval/evaluator.h"
 
 namespace dfgap {
@@ -70,8 +71,8 @@ class EvalCli : public ::testing::Test {
   // Runs dfgap-eval; returns its exit code, its stderr in *err.
   int run(const std::string& args, std::string* err = nullptr) {
     const fs::path err_file = dir_ / "stderr.txt";
-    const std::string cmd = std::string(DFGAP_EVAL_BIN) + " " + args + " >" + (dir_ / "stdout.txt").string() +
-                            " 2>" + err_file.string();
+    const std::string cmd = shell_quoted(DFGAP_EVAL_BIN) + " " + args + " >" + shell_quoted((dir_ / "stdout.txt").string()) +
+                            " 2>" + shell_quoted(err_file.string());
     const int status = std::system(cmd.c_str());
     if (err) {
       std::ifstream in(err_file);

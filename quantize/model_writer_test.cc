@@ -60,7 +60,7 @@ const nlohmann::json kCaseMeta = nlohmann::json::parse(
 
 TEST(ModelWriter, SameBytesAsThePythonWriter) {
   const std::filesystem::path py = ts::temp_path("writer_py.dfgm");
-  ASSERT_EQ(ts::run_python("quantize/write_model_case.py", py.string()), 0);
+  ASSERT_EQ(ts::run_python("quantize/write_model_case.py", {py.string()}), 0);
   Result<std::string> ours = serialize_model(kCaseConfig, kCaseMeta, case_tensors());
   ASSERT_TRUE(ours) << ours.error().message;
   const std::string theirs = read_all(py);

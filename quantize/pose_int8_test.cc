@@ -266,7 +266,7 @@ void expect_no_allocation(const std::string& model, const engine::ops::xnn::Thre
 }
 
 TEST_F(PoseInt8, RepeatedRunsAllocateNothing) {
-  if (!malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under the sanitizers";
   ASSERT_TRUE(quantized_);
   expect_no_allocation(quantized_->path, nullptr, "pose int8, reference");
   for (size_t threads : {1u, 2u}) {

@@ -71,7 +71,7 @@ std::filesystem::path raw_recording() {
 }
 
 TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
-  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is AddressSanitizer's here";
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is the sanitizer's here";
   cv::setNumThreads(0);
   ASSERT_TRUE(setup_logging("warn").ok());
   const auto dir = raw_recording();
@@ -173,7 +173,7 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
 
 // The hook sees the loop's set-up: the count above is not zero by construction.
 TEST(EdgeLoopNoAllocation, InterpositionCounts) {
-  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is AddressSanitizer's here";
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is the sanitizer's here";
   EXPECT_GT(malloc_counter::allocations_in([] { SlotPipeline p(3, true); std::vector<FrameResult> v(2); }), 0);
 }
 

@@ -19,7 +19,7 @@ namespace {
 using malloc_counter::allocations_in;
 
 #define SKIP_WITHOUT_COUNTER() \
-  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is AddressSanitizer's here"
+  if (!malloc_counter::kAvailable) GTEST_SKIP() << "malloc is the sanitizer's here"
 
 TEST(NoAllocation, InterpositionCounts) {
   SKIP_WITHOUT_COUNTER();

@@ -37,7 +37,7 @@ class ModelFileCases : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new fs::path(temp_path("model_cases"));
-    ASSERT_EQ(run_python("model/engine/model_file_cases.py", dir_->string()), 0);
+    ASSERT_EQ(run_python("model/engine/model_file_cases.py", {dir_->string()}), 0);
     std::ifstream in(*dir_ / "cases.tsv");
     cases_ = new std::vector<Case>;
     for (std::string line; std::getline(in, line);) {
@@ -116,7 +116,7 @@ TEST(ModelFile, Crc32IsZlibs) {
 // docs/model-format.md's worked example, byte for byte as the document shows it.
 TEST(ModelFile, TheWorkedExampleReadsAsDocumented) {
   const fs::path dir = temp_path("tiny");
-  ASSERT_EQ(run_python("tests/fuzz/make_seeds.py", dir.string()), 0);
+  ASSERT_EQ(run_python("tests/fuzz/make_seeds.py", {dir.string()}), 0);
   auto m = ModelFile::open((dir / "tiny.dfgm").string());
   ASSERT_TRUE(m) << m.error().message;
   EXPECT_EQ(m->file_size(), 512u);

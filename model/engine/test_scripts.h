@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "common/shell_quote.h"
+
 namespace dfgap::engine::test_scripts {
 
 inline std::string source_dir() {
@@ -22,9 +24,14 @@ inline std::filesystem::path temp_path(const std::string& what) {
   return std::filesystem::temp_directory_path() / ("dfgap_" + what + "_" + std::to_string(::getpid()));
 }
 
-// script: relative to the source tree; returns the exit status.
-inline int run_python(const std::string& script, const std::string& args) {
-  const std::string cmd = "/usr/bin/python3 " + source_dir() + "/" + script + " " + args;
+// script: relative to the source tree; each argument one word; stdout to a file if one is named.
+// Returns the exit status.
+inline int run_python(const std::string& script, const std::vector<std::string>& args,
+                      const std::string& stdout_path = "") {
+  std::string cmd = "/usr/bin/python3";
+  cmd.append(" ").append(shell_quoted(source_dir() + "/" + script));
+  for (const std::string& a : args) cmd.append(" ").append(shell_quoted(a));
+  if (!stdout_path.empty()) cmd.append(" > ").append(shell_quoted(stdout_path));
   return std::system(cmd.c_str());
 }
 
@@ -40,7 +47,7 @@ inline std::vector<std::string> split_tabs(const std::string& line) {
 inline std::vector<std::vector<std::string>> python_table(const std::string& model) {
   const std::filesystem::path out = temp_path("table");
   std::vector<std::vector<std::string>> rows;
-  if (run_python("model/engine/model_file_cases.py", "--table " + model + " > " + out.string()) == 0) {
+  if (run_python("model/engine/model_file_cases.py", {"--table", model}, out.string()) == 0) {
     std::ifstream in(out);
     for (std::string line; std::getline(in, line);) rows.push_back(split_tabs(line));
   }

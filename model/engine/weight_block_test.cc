@@ -87,7 +87,7 @@ class WeightBlockSeeds : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = temp_path("weights");
-    ASSERT_EQ(run_python("tests/fuzz/make_seeds.py", dir_.string()), 0);
+    ASSERT_EQ(run_python("tests/fuzz/make_seeds.py", {dir_.string()}), 0);
   }
   void TearDown() override { fs::remove_all(dir_); }
   ModelFile open(const std::string& name) {

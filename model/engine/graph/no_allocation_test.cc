@@ -19,7 +19,7 @@ using dfgap::malloc_counter::allocations_in;
 class GraphNoAllocation : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!dfgap::malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
+    if (!dfgap::malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under the sanitizers";
   }
 };
 

@@ -26,7 +26,7 @@ constexpr int kMaxParts = 16;
 class GraphPoseNoAllocation : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!dfgap::malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
+    if (!dfgap::malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under the sanitizers";
   }
 };
 

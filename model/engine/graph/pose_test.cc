@@ -3,8 +3,9 @@
 // the ViT's patch embedding and every linear on XNNPACK; and the crop step against crop.py.
 #include "model/engine/graph/pose.h"
 
+#include <time.h>
+
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -164,8 +165,16 @@ TEST_F(GraphPoseXnnpack, PoseMatchesTorch) { pose(); }
 
 // Only the live parts are computed: with every one of the P_max crops filled (the golden parts
 // repeated), a run of 1 part gives part 0 bit for bit as a run of all of them (the reference
-// kernels treat rows alike) and takes far less time. Inputs are written before every run: the
-// arena reuses their memory once the steps that read them are done.
+// kernels treat rows alike) and takes far less of this thread's CPU time (the reference kernels
+// run on the caller's thread; CPU time, not wall time, so another process's load cannot change
+// the verdict). Inputs are written before every run: the arena reuses their memory once the
+// steps that read them are done.
+double thread_cpu_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+}
+
 TEST_F(GraphPose, RunsOnlyTheLiveParts) {
   const Graph& g = net_->graph;
   auto run = [&](int parts) {
@@ -179,19 +188,19 @@ TEST_F(GraphPose, RunsOnlyTheLiveParts) {
       g.tensor(net_->inputs.classes).as<int32_t>()[p] = g.tensor(net_->inputs.classes).as<int32_t>()[p % parts_];
     }
     *g.tensor(net_->inputs.count).as<int32_t>() = parts;
-    const auto start = std::chrono::steady_clock::now();
+    const double start = thread_cpu_ms();
     EXPECT_TRUE(g.run().ok());
-    const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - start;
+    const double took = thread_cpu_ms() - start;
     const float* r = g.tensor(net_->outputs.rotation).as<const float>();
     const float* t = g.tensor(net_->outputs.translation).as<const float>();
     std::vector<float> part0(r, r + 9);
     part0.insert(part0.end(), t, t + 3);
-    return std::pair{part0, took.count()};
+    return std::pair{part0, took};
   };
   const auto [all, all_ms] = run(kMaxParts);
   const auto [one, one_ms] = run(1);
   EXPECT_EQ(one, all);
-  std::printf("reference kernels: %d parts %.0f ms, 1 part %.0f ms\n", kMaxParts, all_ms, one_ms);
+  std::printf("reference kernels: %d parts %.0f ms, 1 part %.0f ms of CPU time\n", kMaxParts, all_ms, one_ms);
   EXPECT_LT(one_ms, all_ms / 2);
 }
 

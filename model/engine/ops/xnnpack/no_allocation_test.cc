@@ -31,7 +31,7 @@ long count_calls(const auto& body) { return malloc_counter::allocations_in(body)
 class NoAllocation : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under AddressSanitizer";
+    if (!malloc_counter::kAvailable) GTEST_SKIP() << "allocation hooks are off under the sanitizers";
   }
 };
 
