@@ -83,6 +83,38 @@ FrameFormat packed_format(uint32_t width, uint32_t height, PixelFormat format) {
   return f;
 }
 
+size_t row_bytes(uint32_t width, PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kYUYV:
+    case PixelFormat::kUYVY: return size_t{width} * 2;
+    case PixelFormat::kNV12: return width;
+    case PixelFormat::kRGB24:
+    case PixelFormat::kBGR24: return size_t{width} * 3;
+    case PixelFormat::kMJPEG:
+    case PixelFormat::kPNG: return 0;
+  }
+  return 0;
+}
+
+Status check_layout(const FrameFormat& f) {
+  if (is_compressed(f.pixel_format)) return Status::Ok();
+  // Built only on the way out: the frame loop checks every frame and must not allocate.
+  const auto what = [&f] {
+    return std::to_string(f.width) + "x" + std::to_string(f.height) + " " + std::string(name_of(f.pixel_format));
+  };
+  if (f.width == 0 || f.height == 0) return Error{what() + ": no pixels"};
+  // 4:2:2 and 4:2:0 share one chroma sample between two pixels (and NV12 between two lines).
+  const bool pairs = f.pixel_format == PixelFormat::kYUYV || f.pixel_format == PixelFormat::kUYVY ||
+                     f.pixel_format == PixelFormat::kNV12;
+  if (pairs && f.width % 2) return Error{what() + ": the width must be even"};
+  if (f.pixel_format == PixelFormat::kNV12 && f.height % 2) return Error{what() + ": the height must be even"};
+  const size_t row = row_bytes(f.width, f.pixel_format);
+  if (f.stride < row)
+    return Error{what() + ": stride " + std::to_string(f.stride) + " is shorter than a line (" + std::to_string(row) +
+                 " bytes)"};
+  return Status::Ok();
+}
+
 size_t image_bytes(const FrameFormat& f) {
   switch (f.pixel_format) {
     case PixelFormat::kNV12: return size_t{f.stride} * f.height + size_t{f.stride} * ((f.height + 1) / 2);

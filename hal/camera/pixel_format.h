@@ -34,5 +34,11 @@ struct FrameFormat {
 FrameFormat packed_format(uint32_t width, uint32_t height, PixelFormat format);
 // The bytes an uncompressed image of this geometry must have (0 for compressed formats).
 size_t image_bytes(const FrameFormat& format);
+// The bytes of one line of an uncompressed image, without padding (0 for compressed formats).
+size_t row_bytes(uint32_t width, PixelFormat format);
+// Error naming what an uncompressed geometry's conversion could not survive: a stride shorter
+// than a line, an odd width or height where the format shares chroma between pixels. Compressed
+// formats carry their own layout and always pass.
+Status check_layout(const FrameFormat& format);
 
 }  // namespace dfgap::camera

@@ -36,6 +36,8 @@ Result<SegmentHeader> decode_segment_header(std::span<const uint8_t, kSegmentHea
   if (version != kRecordingVersion)
     return Error{"segment version " + std::to_string(version) + ", this reader knows " +
                  std::to_string(kRecordingVersion)};
+  if (const uint32_t reserved = load_le32(p + 24); reserved != 0)
+    return Error{"segment header reserved field " + std::to_string(reserved) + " (version 1 has 0)"};
   return SegmentHeader{load_le32(p + 12), static_cast<int64_t>(load_le64(p + 16))};
 }
 
@@ -87,8 +89,29 @@ Result<RecordHeader> decode_record_header(std::span<const uint8_t, kRecordHeader
   h.stride = load_le32(p + 44);
   h.payload_bytes = load_le32(p + 48);
   h.payload_crc = load_le32(p + 52);
-  if (h.width == 0 || h.height == 0 || h.width > 16384 || h.height > 16384)
-    return Error{"frame record size " + std::to_string(h.width) + "x" + std::to_string(h.height)};
+  if (h.width == 0 || h.height == 0 || h.width > kMaxRecordedSide || h.height > kMaxRecordedSide)
+    return Error{"frame record size " + std::to_string(h.width) + "x" + std::to_string(h.height) + " (1.." +
+                 std::to_string(kMaxRecordedSide) + " each)"};
+  if (h.t_monotonic_ns < 0 || h.t_monotonic_ns > kMaxRecordedTimeNs)
+    return Error{"frame record t_monotonic " + std::to_string(h.t_monotonic_ns) + " ns out of range"};
+  if (const uint32_t flags = load_le32(p + 56); flags != 0)
+    return Error{"frame record flags " + std::to_string(flags) + " (version 1 has none)"};
+  auto format = format_from_fourcc(h.fourcc);
+  if (!format) return Error{"frame record pixel format " + fourcc_name(h.fourcc) + " unknown"};
+  const std::string what = std::to_string(h.width) + "x" + std::to_string(h.height) + " " + std::string(name_of(*format));
+  if (is_compressed(*format)) {
+    // The stride of a compressed frame is whatever the driver reported and is not used.
+    const size_t bound = packed_format(h.width, h.height, *format).bytes;
+    if (h.payload_bytes == 0 || h.payload_bytes > bound)
+      return Error{"frame record payload of " + std::to_string(h.payload_bytes) + " bytes for a " + what +
+                   " frame (1.." + std::to_string(bound) + ")"};
+    return h;
+  }
+  const FrameFormat layout{h.width, h.height, *format, h.stride, 0};
+  if (Status s = check_layout(layout); !s) return Error{"frame record " + s.error().message};
+  if (const size_t want = image_bytes(layout); h.payload_bytes != want)
+    return Error{"frame record payload of " + std::to_string(h.payload_bytes) + " bytes, a " + what + " image of stride " +
+                 std::to_string(h.stride) + " has " + std::to_string(want)};
   return h;
 }
 

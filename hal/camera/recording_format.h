@@ -24,6 +24,9 @@ inline constexpr std::array<uint8_t, 4> kRecordMagic{'D', 'F', 'F', 'R'};
 // A closed segment is NNNNNNNN.dfseg; the one being written carries .open until it is closed.
 inline constexpr const char* kSegmentSuffix = ".dfseg";
 inline constexpr const char* kOpenSuffix = ".dfseg.open";
+// Bounds a reader holds a record to, so that no product of its fields can overflow.
+inline constexpr uint32_t kMaxRecordedSide = 16384;
+inline constexpr int64_t kMaxRecordedTimeNs = int64_t{1} << 62;  // about 146 years of uptime
 
 struct SegmentHeader {
   uint32_t index = 0;           // the segment's number in its recording
@@ -43,11 +46,16 @@ struct RecordHeader {
 };
 
 void encode_segment_header(const SegmentHeader& header, std::span<uint8_t, kSegmentHeaderBytes> out);
+// Error: wrong magic, CRC, version, or a reserved field that is not 0.
 Result<SegmentHeader> decode_segment_header(std::span<const uint8_t, kSegmentHeaderBytes> in);
 
 RecordHeader record_header_for(const Frame& frame);
 void encode_record_header(const RecordHeader& header, std::span<uint8_t, kRecordHeaderBytes> out);
-// Error: wrong magic, header CRC or impossible field (the message names which).
+// Error: wrong magic, header CRC or impossible field (the message names which): an unknown
+// fourcc, a size outside 1..kMaxRecordedSide, a t_monotonic outside 0..kMaxRecordedTimeNs,
+// flags, a layout the conversion cannot take (check_layout), or a payload_bytes that is not
+// the uncompressed image's size (stride x height, NV12's chroma too) or, compressed, 0 or past
+// the format's bound. sequence and t_driver are the source's and pass as they are.
 Result<RecordHeader> decode_record_header(std::span<const uint8_t, kRecordHeaderBytes> in);
 
 std::filesystem::path segment_path(const std::filesystem::path& dir, uint32_t index, bool open);

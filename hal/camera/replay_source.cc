@@ -98,6 +98,7 @@ Status ReplaySource::index_recording(const std::vector<std::filesystem::path>& s
   if (entries_.empty()) return Error{config_.path.string() + ": no readable frame in the recording"};
   const RecordHeader& first = entries_.front().header;
   auto pf = format_from_fourcc(first.fourcc);
+  if (!pf) return Error{config_.path.string() + ": " + pf.error().message};  // decode_record_header refuses these
   format_ = packed_format(first.width, first.height, *pf);
   if (!is_compressed(format_.pixel_format)) {
     format_.stride = first.stride;
@@ -134,8 +135,14 @@ void ReplaySource::index_segment(uint32_t file_index) {
     report(name + ": offset 0: truncated segment header; segment skipped");
     return;
   }
-  if (auto h = decode_segment_header(sh); !h) {
-    report(name + ": offset 0: " + h.error().message + "; segment skipped");
+  auto segment = decode_segment_header(sh);
+  if (!segment) {
+    report(name + ": offset 0: " + segment.error().message + "; segment skipped");
+    return;
+  }
+  if (const int64_t named = segment_number(paths_[file_index]); named != int64_t{segment->index}) {
+    report(name + ": offset 0: the header says segment " + std::to_string(segment->index) +
+           ", the file name " + std::to_string(named) + "; segment skipped");
     return;
   }
   struct stat st {};

@@ -7,6 +7,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/crc32.h"
+#include "common/little_endian.h"
 #include "hal/camera/recorder.h"
 #include "hal/camera/rgb_conversion.h"
 #include "hal/camera/test_util.h"
@@ -163,6 +165,163 @@ TEST(ReplaySource, FrameOfAnotherSizeIsSkipped) {
   const Replay r = replay(dir.path());
   EXPECT_EQ(r.sequences, (std::vector<uint64_t>{0, 1, 2, 4}));
   EXPECT_TRUE(mentions(r.problems, "frame 3 is 32x48", "skipped"));
+}
+
+// A record as a recorder with a bug would write it: any header fields, a good header CRC.
+struct RawRecord {
+  RecordHeader header;
+  std::vector<uint8_t> payload;
+  uint32_t flags = 0;
+};
+
+RawRecord good_record(uint64_t sequence) {
+  RawRecord r;
+  const Frame f = testing::pattern_frame(sequence, 64, 48, r.payload);
+  r.header = record_header_for(f);
+  return r;
+}
+
+// Writes segment `index` of records; returns each record's offset.
+std::vector<uint64_t> write_segment(const std::filesystem::path& file, uint32_t index, const std::vector<RawRecord>& records,
+                                    uint32_t reserved = 0) {
+  std::array<uint8_t, kSegmentHeaderBytes> sh{};
+  encode_segment_header({index, 1}, sh);
+  store_le32(sh.data() + 24, reserved);
+  store_le32(sh.data() + 28, crc32_of({sh.data(), 28}));
+  std::ofstream out(file, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(sh.data()), sh.size());
+  std::vector<uint64_t> offsets;
+  uint64_t at = sh.size();
+  for (const RawRecord& r : records) {
+    RecordHeader h = r.header;
+    h.payload_crc = crc32_of(r.payload);
+    std::array<uint8_t, kRecordHeaderBytes> rh{};
+    encode_record_header(h, rh);
+    store_le32(rh.data() + 56, r.flags);
+    store_le32(rh.data() + 60, crc32_of({rh.data(), 60}));
+    out.write(reinterpret_cast<const char*>(rh.data()), rh.size());
+    out.write(reinterpret_cast<const char*>(r.payload.data()), static_cast<std::streamsize>(r.payload.size()));
+    offsets.push_back(at);
+    at += rh.size() + r.payload.size();
+  }
+  return offsets;
+}
+
+struct BadField {
+  const char* name;
+  void (*spoil)(RawRecord&);
+  const char* message;  // what the report must say
+};
+
+const BadField kBadFields[] = {
+    {"unknown fourcc", [](RawRecord& r) { r.header.fourcc = 0x58585858; }, "pixel format XXXX unknown"},
+    {"stride 0",
+     [](RawRecord& r) {
+       r.header.stride = 0;
+       r.payload.clear();
+       r.header.payload_bytes = 0;
+     },
+     "stride 0 is shorter than a line (128 bytes)"},
+    {"stride shorter than a row",
+     [](RawRecord& r) {
+       r.header.stride = 100;
+       r.payload.resize(100 * 48);
+       r.header.payload_bytes = 100 * 48;
+     },
+     "stride 100 is shorter than a line (128 bytes)"},
+    {"payload not stride x height",
+     [](RawRecord& r) {
+       r.payload.pop_back();
+       r.header.payload_bytes = static_cast<uint32_t>(r.payload.size());
+     },
+     "payload of 6143 bytes, a 64x48 YUYV image of stride 128 has 6144"},
+    {"stride x height past 32 bits",
+     [](RawRecord& r) {
+       r.header.stride = 0x40000000;  // x 48 wraps to 0 in 32 bits
+       r.payload.clear();
+       r.header.payload_bytes = 0;
+     },
+     "payload of 0 bytes, a 64x48 YUYV image of stride 1073741824 has 51539607552"},
+    {"odd NV12 size",
+     [](RawRecord& r) {
+       r.header.fourcc = fourcc_of(PixelFormat::kNV12);
+       r.header.width = 63;
+       r.header.stride = 64;
+       r.payload.resize(64 * 72);
+       r.header.payload_bytes = 64 * 72;
+     },
+     "63x48 NV12: the width must be even"},
+    {"odd YUYV width",
+     [](RawRecord& r) {
+       r.header.width = 63;
+       r.header.stride = 128;
+     },
+     "63x48 YUYV: the width must be even"},
+    {"width 0", [](RawRecord& r) { r.header.width = 0; }, "size 0x48"},
+    {"height past the limit", [](RawRecord& r) { r.header.height = 20000; }, "size 64x20000"},
+    {"flags", [](RawRecord& r) { r.flags = 4; }, "flags 4"},
+    {"negative timestamp", [](RawRecord& r) { r.header.t_monotonic_ns = -5; }, "t_monotonic -5 ns out of range"},
+    {"compressed payload past its bound",
+     [](RawRecord& r) {
+       r.header.fourcc = fourcc_of(PixelFormat::kMJPEG);
+       r.header.width = r.header.height = 16;
+       r.payload.resize(70000);
+       r.header.payload_bytes = 70000;
+     },
+     "payload of 70000 bytes for a 16x16 MJPEG frame (1..66432)"},
+};
+
+// A bad record between good ones, and as the first one (which sets the recording's format): each
+// is named with its offset and passed over, and the good frames all come through.
+TEST(ReplaySource, RecordWithBadHeaderFieldsIsNamedAndSkipped) {
+  for (const BadField& bad : kBadFields) {
+    for (const size_t at : {size_t{1}, size_t{0}}) {
+      SCOPED_TRACE(std::string(bad.name) + (at ? ", second record" : ", first record"));
+      testing::ScratchDir dir;
+      std::vector<RawRecord> records{good_record(0), good_record(1), good_record(2)};
+      bad.spoil(records[at]);
+      const auto offsets = write_segment(segment_path(dir.path(), 0, false), 0, records);
+      const Replay r = replay(dir.path());
+      EXPECT_EQ(r.sequences, at ? (std::vector<uint64_t>{0, 2}) : (std::vector<uint64_t>{1, 2}));
+      EXPECT_TRUE(r.all_match);
+      ASSERT_EQ(r.problems.size(), 1u) << (r.problems.empty() ? "" : r.problems[0]);
+      EXPECT_TRUE(mentions(r.problems, "offset " + std::to_string(offsets[at]) + ": frame record ", bad.message))
+          << r.problems[0];
+      EXPECT_TRUE(mentions(r.problems, bad.message, "skipped to the next record at offset " +
+                                                         std::to_string(offsets[at + 1])))
+          << r.problems[0];
+    }
+  }
+}
+
+TEST(ReplaySource, OnlyBadRecordsIsAnErrorNotACrash) {
+  for (const BadField& bad : kBadFields) {
+    SCOPED_TRACE(bad.name);
+    testing::ScratchDir dir;
+    std::vector<RawRecord> records{good_record(0), good_record(1)};
+    for (RawRecord& rec : records) bad.spoil(rec);
+    write_segment(segment_path(dir.path(), 0, false), 0, records);
+    ReplayConfig c;
+    c.path = dir.path();
+    std::vector<std::string> problems;
+    c.log = [&](const std::string& line) { problems.push_back(line); };
+    auto src = ReplaySource::open(c);
+    ASSERT_FALSE(src.ok());
+    EXPECT_NE(src.error().message.find("no readable frame"), std::string::npos) << src.error().message;
+    EXPECT_TRUE(mentions(problems, "offset 32: frame record ", bad.message)) << problems.size();
+  }
+}
+
+TEST(ReplaySource, SegmentHeaderFieldsAreChecked) {
+  testing::ScratchDir dir;
+  write_segment(segment_path(dir.path(), 0, false), 0, {good_record(0)}, 7);  // reserved not 0
+  write_segment(segment_path(dir.path(), 1, false), 5, {good_record(1)});     // another segment's number
+  write_segment(segment_path(dir.path(), 2, false), 2, {good_record(2)});
+  const Replay r = replay(dir.path());
+  EXPECT_EQ(r.sequences, (std::vector<uint64_t>{2}));
+  EXPECT_TRUE(mentions(r.problems, "00000000.dfseg: offset 0: segment header reserved field 7", "segment skipped"));
+  EXPECT_TRUE(mentions(r.problems, "00000001.dfseg: offset 0: the header says segment 5, the file name 1",
+                       "segment skipped"));
 }
 
 TEST(ReplaySource, NothingReadableIsAnError) {

@@ -31,6 +31,8 @@ Status RgbConverter::convert(const Frame& frame, std::span<uint8_t> rgb) {
   const int w = static_cast<int>(f.width), h = static_cast<int>(f.height);
   if (rgb.size() < rgb_bytes(f))
     return Error{"RGB buffer of " + std::to_string(rgb.size()) + " bytes for a " + size_text(w, h) + " frame"};
+  // OpenCV would read past the frame or throw on these; a frame loop must get an error instead.
+  if (Status s = check_layout(f); !s) return Error{"frame " + std::to_string(frame.sequence) + ": " + s.error().message};
   if (!is_compressed(f.pixel_format) && frame.data.size() < image_bytes(f))
     return Error{"frame " + std::to_string(frame.sequence) + ": " + std::to_string(frame.data.size()) +
                  " bytes, a " + size_text(w, h) + " " + std::string(name_of(f.pixel_format)) + " image has " +

@@ -24,8 +24,9 @@ class RgbConverter {
   RgbConverter(const RgbConverter&) = delete;
   RgbConverter& operator=(const RgbConverter&) = delete;
 
-  // rgb must hold width * height * 3 bytes. Error: a frame shorter than its format says, or a
-  // compressed frame that does not decode to the frame's size (the message says which).
+  // rgb must hold width * height * 3 bytes. Error: a layout check_layout refuses, a frame
+  // shorter than its format says, or a compressed frame that does not decode to the frame's size
+  // (the message says which).
   Status convert(const Frame& frame, std::span<uint8_t> rgb);
 
  private:

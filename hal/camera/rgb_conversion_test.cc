@@ -162,5 +162,34 @@ TEST_F(Conversion, ShortFrameAndShortBufferAreErrors) {
   EXPECT_FALSE(converter->convert(frame_of(full, PixelFormat::kYUYV, 0), small).ok());
 }
 
+// A geometry OpenCV cannot take (it would read past the frame with stride 0, or throw) is an
+// error from convert, never an exception or a read out of bounds.
+TEST_F(Conversion, LayoutsTheConversionCannotTakeAreErrors) {
+  std::vector<uint8_t> bytes(W * H * 3);
+  struct Case {
+    PixelFormat pf;
+    uint32_t width, height, stride;
+    const char* message;
+  };
+  const Case cases[] = {
+      {PixelFormat::kYUYV, W, H, 0, "stride 0 is shorter than a line (128 bytes)"},
+      {PixelFormat::kUYVY, W, H, W, "stride 64 is shorter than a line (128 bytes)"},
+      {PixelFormat::kNV12, W, H, 0, "stride 0 is shorter than a line (64 bytes)"},
+      {PixelFormat::kRGB24, W, H, W * 3 - 1, "stride 191 is shorter than a line (192 bytes)"},
+      {PixelFormat::kBGR24, W, H, 0, "stride 0 is shorter than a line (192 bytes)"},
+      {PixelFormat::kYUYV, W - 1, H, W * 2, "63x16 YUYV: the width must be even"},
+      {PixelFormat::kNV12, W, H - 1, W, "64x15 NV12: the height must be even"},
+  };
+  for (const Case& c : cases) {
+    Frame f;
+    f.format = FrameFormat{c.width, c.height, c.pf, c.stride, 0};
+    f.data = bytes;
+    Status s;
+    EXPECT_NO_THROW(s = converter->convert(f, rgb));
+    ASSERT_FALSE(s.ok()) << c.message;
+    EXPECT_NE(s.error().message.find(c.message), std::string::npos) << s.error().message;
+  }
+}
+
 }  // namespace
 }  // namespace dfgap::camera
