@@ -1,5 +1,7 @@
 #include "hal/plc/modbus_responder.h"
 
+#include <span>
+
 namespace dfgap::plc {
 namespace {
 
@@ -36,8 +38,11 @@ int ModbusResponder::answer(modbus_t* ctx, const uint8_t* request, int length) {
       const uint16_t address = word_at(body), count = word_at(body + 2);
       if (count < 1 || count > MODBUS_MAX_READ_REGISTERS)
         return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      if (const uint8_t e = plc_.read(address, count, words_.data() + address))
-        return exception(ctx, request, e);
+      // Checked before the destination is formed: a pointer past the image is undefined even unused.
+      if (size_t(address) + count > words_.size())
+        return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
+      const std::span<uint16_t> out = std::span<uint16_t>(words_).subspan(address, count);
+      if (const uint8_t e = plc_.read(address, count, out.data())) return exception(ctx, request, e);
       break;
     }
     case MODBUS_FC_WRITE_SINGLE_REGISTER: {

@@ -1,0 +1,105 @@
+#include "hal/plc/modbus_responder.h"
+
+#include <sys/socket.h>
+
+#include <cerrno>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+namespace dfgap::plc {
+namespace {
+
+using Ctx = std::unique_ptr<modbus_t, void (*)(modbus_t*)>;
+
+void close_and_free(modbus_t* c) {
+  modbus_close(c);
+  modbus_free(c);
+}
+
+// A libmodbus client and a libmodbus server context joined by a socket pair; the responder under
+// test answers what the server context receives.
+class Responder : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto p = PlcHandshake::create({4, WordOrder::kABCD}, {true, false, 20});
+    ASSERT_TRUE(p.ok()) << p.error().message;
+    plc = std::move(*p);
+    int sv[2];
+    ASSERT_EQ(socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv), 0);
+    client.reset(modbus_new_tcp("127.0.0.1", 502));
+    server.reset(modbus_new_tcp("127.0.0.1", 502));
+    ASSERT_TRUE(client && server);
+    modbus_set_socket(client.get(), sv[0]);
+    modbus_set_socket(server.get(), sv[1]);
+    modbus_set_response_timeout(client.get(), 2, 0);
+  }
+
+  // Runs `request` on the client while the responder answers one request; returns the
+  // responder's exception code (0: a normal reply) and leaves the client's result in `rc`.
+  int exchange(const std::function<int(modbus_t*)>& request, int& rc) {
+    ModbusResponder responder(*plc, true);
+    int code = -2;
+    std::thread serve([&] {
+      uint8_t req[MODBUS_TCP_MAX_ADU_LENGTH];
+      const int n = modbus_receive(server.get(), req);
+      if (n > 0) code = responder.answer(server.get(), req, n);
+    });
+    rc = request(client.get());
+    serve.join();
+    return code;
+  }
+
+  std::unique_ptr<PlcHandshake> plc;
+  Ctx client{nullptr, close_and_free}, server{nullptr, close_and_free};
+};
+
+TEST_F(Responder, ReadsInsideTheImageAreAnswered) {
+  const int size = static_cast<int>(plc->size());
+  uint16_t got[MODBUS_MAX_READ_REGISTERS] = {};
+  int rc = 0;
+  EXPECT_EQ(exchange([&](modbus_t* c) { return modbus_read_registers(c, size - 3, 3, got); }, rc), 0);
+  ASSERT_EQ(rc, 3) << modbus_strerror(errno);
+  uint16_t want[3];
+  ASSERT_EQ(plc->read(static_cast<uint16_t>(size - 3), 3, want), 0);
+  EXPECT_EQ(std::vector<uint16_t>(got, got + 3), std::vector<uint16_t>(want, want + 3));
+}
+
+// Addresses past the image, up to the last one a request can name: exception 2, nothing read.
+// The destination inside the responder's buffer is formed only after the check (with
+// _GLIBCXX_ASSERTIONS, dfgap_plc's build, a subspan past the buffer aborts this test).
+TEST_F(Responder, ReadsPastTheImageGetIllegalDataAddress) {
+  const int size = static_cast<int>(plc->size());
+  const std::pair<int, int> reads[] = {{size, 1}, {size - 1, 2}, {size + 100, 125}, {65535, 1}, {65411, 125}};
+  for (const auto& [address, count] : reads) {
+    SCOPED_TRACE(std::to_string(address) + "+" + std::to_string(count));
+    uint16_t got[MODBUS_MAX_READ_REGISTERS] = {};
+    int rc = 0;
+    for (const bool input : {false, true}) {
+      EXPECT_EQ(exchange(
+                    [&](modbus_t* c) {
+                      return input ? modbus_read_input_registers(c, address, count, got)
+                                   : modbus_read_registers(c, address, count, got);
+                    },
+                    rc),
+                MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
+      EXPECT_EQ(rc, -1);
+      EXPECT_EQ(errno, EMBXILADD) << modbus_strerror(errno);
+    }
+  }
+}
+
+TEST_F(Responder, WritesPastTheImageGetIllegalDataAddress) {
+  const int size = static_cast<int>(plc->size());
+  const uint16_t values[4] = {0, 0, 0, 0};
+  int rc = 0;
+  EXPECT_EQ(exchange([&](modbus_t* c) { return modbus_write_registers(c, size - 2, 4, values); }, rc),
+            MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
+  EXPECT_EQ(rc, -1);
+  EXPECT_EQ(exchange([&](modbus_t* c) { return modbus_write_register(c, 65535, 1); }, rc),
+            MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
+  EXPECT_EQ(rc, -1);
+}
+
+}  // namespace
+}  // namespace dfgap::plc
