@@ -81,11 +81,20 @@ std::vector<int64_t> EdgeLoop::latencies() const {
 
 LatencySummary EdgeLoop::latency() const { return summarize_latencies(latencies()); }
 
+camera::Grab EdgeLoop::grab(const std::atomic<bool>& stop, camera::Frame& frame) {
+  const int64_t deadline = monotonic_ns() + int64_t{options_.frame_timeout_ms} * 1000000;
+  for (;;) {
+    const int64_t left_ms = (deadline - monotonic_ns()) / 1000000;
+    const camera::Grab g = source_.next(milliseconds(std::clamp<int64_t>(left_ms, 1, kStopSliceMs)), frame);
+    if (g != camera::Grab::kTimeout || stop || monotonic_ns() >= deadline) return g;
+  }
+}
+
 void EdgeLoop::capture_thread(const std::atomic<bool>& stop) {
   camera::Frame frame;
   bool lost = false;
   while (!stop) {
-    const camera::Grab g = source_.next(milliseconds(options_.frame_timeout_ms), frame);
+    const camera::Grab g = grab(stop, frame);
     const camera::SourceStats st = source_.stats();
     source_dropped_ = st.dropped;
     source_skipped_ = st.skipped;

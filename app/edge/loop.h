@@ -91,6 +91,10 @@ class EdgeLoop {
   std::vector<int64_t> latencies() const;  // the kept ones (the newest latency_window), ns
 
  private:
+  // The source asked in slices of kStopSliceMs so that a stop is heard within one slice, however
+  // long frame_timeout_ms is; kTimeout only once frame_timeout_ms has passed without a frame.
+  camera::Grab grab(const std::atomic<bool>& stop, camera::Frame& frame);
+  static constexpr int64_t kStopSliceMs = 200;
   void capture_thread(const std::atomic<bool>& stop);
   void inference_thread(const std::atomic<bool>& stop);
   void publish_thread();

@@ -291,6 +291,16 @@ Grab ReplaySource::next(std::chrono::milliseconds timeout, Frame& frame) {
       cursor_ = 0;
       pace_started_ = false;
     }
+    // A loop none of whose frames reads would go round for ever: it is a camera that sends nothing.
+    if (failed_in_a_row_ >= entries_.size()) {
+      if (!exhausted_reported_) {
+        exhausted_reported_ = true;
+        config_.log(config_.path.string() + ": none of the " + std::to_string(entries_.size()) +
+                    " frames could be read in a whole pass; no more frames from this replay");
+      }
+      if (const auto left = deadline - monotonic_now(); left.count() > 0) std::this_thread::sleep_for(left);
+      return Grab::kTimeout;
+    }
     const Entry& e = entries_[cursor_];
     if (config_.paced) {
       const auto rec = std::chrono::nanoseconds(e.header.t_monotonic_ns);
@@ -309,9 +319,12 @@ Grab ReplaySource::next(std::chrono::milliseconds timeout, Frame& frame) {
     }
     ++cursor_;
     if (read_entry(e, frame)) {
+      failed_in_a_row_ = 0;
       ++stats_.delivered;
       return Grab::kFrame;
     }
+    ++failed_in_a_row_;
+    if (monotonic_now() >= deadline) return Grab::kTimeout;
   }
 }
 

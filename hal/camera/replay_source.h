@@ -20,7 +20,8 @@ namespace dfgap::camera {
 struct ReplayConfig {
   std::filesystem::path path;  // a recording directory, one segment file, or a directory of images
   bool paced = false;          // wait out the recorded intervals; else as fast as possible
-  bool loop = false;           // start again at the end instead of kEnd
+  bool loop = false;           // start again at the end instead of kEnd; a whole pass without a
+                               // readable frame is reported once, then every next() times out
   double image_fps = 30;       // the timestamps given to images (they carry none)
   LogFn log = stderr_log();
 };
@@ -61,6 +62,8 @@ class ReplaySource : public FrameSource {
   std::vector<uint8_t> buffer_;  // the pool: one payload (or image file) at a time
   std::vector<uint8_t> rgb_;     // its RGB copy, the frame's bytes (images only)
   size_t cursor_ = 0;
+  size_t failed_in_a_row_ = 0;  // reads that failed since the last frame delivered
+  bool exhausted_reported_ = false;
   bool pace_started_ = false;
   std::chrono::nanoseconds pace_wall0_{}, pace_rec0_{};
   SourceStats stats_;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <future>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -334,6 +335,51 @@ TEST(ReplaySource, NothingReadableIsAnError) {
   auto src = ReplaySource::open(c);
   ASSERT_FALSE(src.ok());
   EXPECT_NE(src.error().message.find("no readable frame"), std::string::npos);
+}
+
+// Every payload corrupt and loop on: next() used to go round the recording for ever, so the
+// loop's capture thread never heard a stop. Now the first call reports each frame once and the
+// exhaustion once, and every call comes back within its timeout without reading again.
+TEST(ReplaySource, LoopWhereNoFrameReadsTimesOutInsteadOfSpinning) {
+  testing::ScratchDir dir;
+  const auto offsets = record_five(dir.path());
+  for (const uint64_t at : offsets) testing::flip_byte(segment_path(dir.path(), 0, false), at + kRecordHeaderBytes + 5);
+  for (const bool paced : {false, true}) {
+    SCOPED_TRACE(paced ? "paced" : "unpaced");
+    ReplayConfig c;
+    c.path = dir.path();
+    c.loop = true;
+    c.paced = paced;
+    std::vector<std::string> problems;
+    c.log = [&](const std::string& line) { problems.push_back(line); };
+    auto src = ReplaySource::open(c);
+    ASSERT_TRUE(src.ok()) << src.error().message;
+    // On its own thread: a source that spins cannot be joined, so the process ends on a hang.
+    auto grabs = std::async(std::launch::async, [&] {
+      std::vector<std::pair<Grab, std::chrono::nanoseconds>> out;
+      Frame f;
+      for (int i = 0; i < 3; ++i) {
+        const auto t0 = monotonic_now();
+        const Grab g = (*src)->next(std::chrono::milliseconds(150), f);
+        out.emplace_back(g, monotonic_now() - t0);
+      }
+      return out;
+    });
+    if (grabs.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+      ADD_FAILURE() << "next() did not come back within 10 s";
+      std::_Exit(1);
+    }
+    const auto got = grabs.get();
+    for (const auto& [g, took] : got) {
+      EXPECT_EQ(g, Grab::kTimeout);
+      EXPECT_LT(took, std::chrono::milliseconds(1000));
+    }
+    EXPECT_GE(got[2].second, std::chrono::milliseconds(140));  // waited out, not returned at once
+    EXPECT_EQ((*src)->stats().rejected, 5u);                     // each frame read once, not again and again
+    EXPECT_EQ((*src)->stats().delivered, 0u);
+    ASSERT_EQ(problems.size(), 6u);
+    EXPECT_TRUE(mentions(problems, "none of the 5 frames could be read in a whole pass", "no more frames"));
+  }
 }
 
 TEST(ReplaySource, PacedByRecordedTimestamps) {

@@ -238,6 +238,61 @@ class EdgeTest(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, "".join(log))
         self.assertIn("triggers 3", "".join(log))
 
+    def test_looping_replay_of_unreadable_frames_idles_and_stops_on_sigterm(self):
+        # The shipped recording with every payload corrupted (headers and their CRCs intact).
+        bad = self.dir / "unreadable.dfrec"
+        bad.mkdir()
+        frames = 0
+        for seg in sorted(RECORDING.iterdir()):
+            data = bytearray(seg.read_bytes())
+            at = 32
+            while at + 64 <= len(data):
+                payload = int.from_bytes(data[at + 48:at + 52], "little")
+                data[at + 64 + payload // 2] ^= 0x5A
+                at += 64 + payload
+                frames += 1
+            (bad / seg.name).write_bytes(data)
+        self.assertEqual(frames, 4)
+        cfg = self.dir / "unreadable.toml"
+        # A long frame timeout: the stop must not wait for it.
+        cfg.write_text(CONFIG + f'[camera]\nsource = "replay:{bad}"\nloop = true\nwidth = 320\nheight = 320\n'
+                       'frame_timeout_ms = 20000\n' + INTRINSICS)
+        proc, port, log = self.start_run(cfg)
+        try:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and "none of the 4 frames could be read" not in log[-1]:
+                log.append(proc.stdout.readline())
+            self.assertIn("none of the 4 frames could be read in a whole pass", log[-1], "".join(log))
+            # Idle, not spinning through the recording: well under a core over 1.5 s.
+            tick = os.sysconf("SC_CLK_TCK")
+
+            def cpu_s():
+                fields = Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+                return (int(fields[11]) + int(fields[12])) / tick
+
+            before = cpu_s()
+            time.sleep(1.5)
+            used = cpu_s() - before
+            self.assertLess(used, 0.5, f"{used:.2f} s of CPU in 1.5 s")
+            c = ModbusTcpClient("127.0.0.1", port=port)
+            self.assertTrue(c.connect())
+            self.assertFalse(c.read_holding_registers(0, 10, slave=1).isError())  # the PLC side still answers
+            c.close()
+            t0 = time.monotonic()
+            proc.send_signal(signal.SIGTERM)
+            rest, _ = proc.communicate(timeout=30)
+            took = time.monotonic() - t0
+            log.append(rest)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        text = "".join(log)
+        self.assertEqual(proc.returncode, 0, text)
+        self.assertLess(took, 2.0, text)
+        self.assertIn("stopped by signal", text)
+        self.assertEqual(text.count("payload CRC mismatch"), 4, text)  # each frame reported once
+        print(f"unreadable looping replay: {used:.2f} s CPU in 1.5 s idle, stopped {took:.2f} s after SIGTERM")
+
     def test_record_then_replay(self):
         out = self.dir / "recorded.dfrec"
         cfg = self.dir / "record.toml"
