@@ -97,13 +97,15 @@ class FrameReader {
     }
     return true;
   }
-  // Drops bytes until the line has been silent for one frame gap.
+  // Drops bytes until the line has been silent for one frame gap. A noisy line may never fall
+  // silent, so the stop event is watched here too.
   Outcome skip(int fd, Outcome outcome) {
     uint8_t junk[256];
     for (;;) {
-      pollfd p{fd, POLLIN, 0};
-      const int r = poll(&p, 1, std::max(1, (gap_us_ + 999) / 1000));
-      if (r <= 0 || (p.revents & (POLLERR | POLLHUP | POLLNVAL))) return outcome;
+      pollfd p[2] = {{fd, POLLIN, 0}, {stop_fd_, POLLIN, 0}};
+      const int r = poll(p, 2, std::max(1, (gap_us_ + 999) / 1000));
+      if (r > 0 && p[1].revents) return kStop;
+      if (r <= 0 || (p[0].revents & (POLLERR | POLLHUP | POLLNVAL))) return outcome;
       if (::read(fd, junk, sizeof junk) <= 0) return outcome;
     }
   }

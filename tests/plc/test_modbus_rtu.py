@@ -2,6 +2,7 @@
 end, mbpoll and pymodbus's serial client talk on the other (docs/modbus.md). Run by ctest
 (plc_modbus_rtu) with DFGAP_PLC_DEMO set."""
 import os
+import signal
 import struct
 import subprocess
 import tempfile
@@ -152,6 +153,45 @@ class Rtu(unittest.TestCase):
             self.assertEqual(line.read(7)[:5], bytes([1, 3, 2, 0, 1]))
             c.close()
         self.assertRegex(d.output(), r"rtu requests 2, exceptions 0, bad frames 2")
+
+    def test_stop_is_heard_on_a_line_that_never_falls_silent(self):
+        # At 300 baud a frame gap is 128 ms: a loaded machine's scheduling pauses in the noise stay
+        # shorter than that, so the line never falls silent for the server (a pty carries bytes at
+        # any speed; only the server's gap follows the baud rate).
+        with PtyPair() as pty, Demo("--rtu", pty.server, "--baud", "300", tcp=False) as d:
+            def noise():
+                # cat writes zeros as fast as the line takes them: never a frame gap of silence.
+                with open(pty.client, "wb", buffering=0) as line:
+                    return subprocess.Popen(["cat", "/dev/zero"], stdout=line)
+
+            cat = noise()
+            try:
+                time.sleep(1.0)
+                self.assertTrue(d.alive())
+            finally:
+                cat.terminate()
+                cat.wait()
+            # Quiet again: the server skipped the noise and still answers.
+            time.sleep(0.3)
+            c = serial_client(pty.client, baudrate=300)  # mbpoll goes no lower than 1200
+            self.assertEqual(regs(c, 13, 1), [1])
+            c.close()
+            cat = noise()
+            try:
+                time.sleep(0.5)
+                t0 = time.monotonic()
+                d.proc.send_signal(signal.SIGTERM)
+                try:
+                    d.proc.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    pass
+                took = time.monotonic() - t0
+            finally:
+                cat.terminate()
+                cat.wait()
+            self.assertLess(took, 2.0, "dfgap-plc-demo took %.1f s to stop on a noisy line" % took)
+            self.assertEqual(d.proc.returncode, 0)
+        self.assertRegex(d.output(), r"rtu requests 1, exceptions 0, bad frames [1-9]")
 
     def test_rs485_mode_on_a_driver_without_it_is_a_setup_error(self):
         with PtyPair() as pty:
