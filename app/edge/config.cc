@@ -92,6 +92,10 @@ void read_modbus(TomlSection s, ModbusConfig& m) {
   r.choice("rts", {"none", "up", "down"}, m.rtu.rts);
   r.integer("byte_timeout_ms", 1, 60000, m.rtu.byte_timeout_ms);
   m.rtu.allow_writes = m.tcp.allow_writes;
+  // The servers' own checks, so that check-config refuses exactly what run's start-up would.
+  plc::ModbusTcpServer::check(m.tcp, [&](std::string_view key, const std::string& message) { s.fail(key, message); });
+  if (!m.rtu.device.empty())
+    plc::ModbusRtuServer::check(m.rtu, [&](std::string_view key, const std::string& message) { r.fail(key, message); });
   r.finish();
   s.finish();
 }

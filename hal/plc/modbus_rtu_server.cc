@@ -141,17 +141,24 @@ Status configure(modbus_t* ctx, const RtuServerConfig& c) {
 
 }  // namespace
 
+void ModbusRtuServer::check(const RtuServerConfig& config, const ConfigProblems& fail) {
+  if (config.device.empty()) fail("device", "no serial device given");
+  if (config.baud < 1) fail("baud", std::to_string(config.baud) + ": must be > 0");
+  if (config.parity != 'N' && config.parity != 'E' && config.parity != 'O')
+    fail("parity", std::string(1, '\'') + config.parity + "': expected N, E or O");
+  // Fewer than 7 data bits cannot carry a Modbus byte at all; 7 stays for gateways set up that way.
+  if (config.data_bits != 7 && config.data_bits != 8) fail("data_bits", std::to_string(config.data_bits) + ": 7 or 8");
+  if (config.stop_bits != 1 && config.stop_bits != 2) fail("stop_bits", std::to_string(config.stop_bits) + ": 1 or 2");
+  if (config.slave_id < 1 || config.slave_id > 247) fail("slave_id", std::to_string(config.slave_id) + ": 1..247");
+  if (config.rts != "none" && config.rts != "up" && config.rts != "down")
+    fail("rts", "'" + config.rts + "': expected none, up or down");
+  if (config.byte_timeout_ms < 1) fail("byte_timeout_ms", "must be > 0");
+}
+
 Result<std::unique_ptr<ModbusRtuServer>> ModbusRtuServer::start(const RtuServerConfig& config,
                                                                  PlcHandshake& plc) {
-  if (config.device.empty()) return Error{"rtu: no serial device given"};
-  if (config.parity != 'N' && config.parity != 'E' && config.parity != 'O')
-    return Error{"rtu parity '" + std::string(1, config.parity) + "': expected N, E or O"};
-  if (config.data_bits != 7 && config.data_bits != 8) return Error{"rtu data bits: 7 or 8"};
-  if (config.stop_bits != 1 && config.stop_bits != 2) return Error{"rtu stop bits: 1 or 2"};
-  if (config.slave_id < 1 || config.slave_id > 247) return Error{"rtu slave id: 1..247"};
-  if (config.rts != "none" && config.rts != "up" && config.rts != "down")
-    return Error{"rtu rts '" + config.rts + "': expected none, up or down"};
-  if (config.byte_timeout_ms < 1) return Error{"rtu byte_timeout_ms must be > 0"};
+  if (Status s = first_config_problem("rtu ", [&](const ConfigProblems& fail) { check(config, fail); }); !s)
+    return s.error();
   modbus_t* ctx = modbus_new_rtu(config.device.c_str(), config.baud, config.parity, config.data_bits,
                                  config.stop_bits);
   if (!ctx) return Error{config.device + ": " + modbus_strerror(errno) + " (baud " + std::to_string(config.baud) + ")"};

@@ -12,6 +12,7 @@
 #include <string>
 #include <thread>
 
+#include "common/config_check.h"
 #include "common/result.h"
 #include "common/unique_fd.h"
 #include "hal/plc/plc_handshake.h"
@@ -41,6 +42,9 @@ struct RtuServerStats {
 
 class ModbusRtuServer {
  public:
+  // Every problem with config, keyed as [modbus.rtu] names the field (device, parity, ...).
+  static void check(const RtuServerConfig& config, const ConfigProblems& fail);
+  // Error: the first problem check() finds, or the device cannot be opened and set up.
   static Result<std::unique_ptr<ModbusRtuServer>> start(const RtuServerConfig& config, PlcHandshake& plc);
   ~ModbusRtuServer();
   ModbusRtuServer(const ModbusRtuServer&) = delete;

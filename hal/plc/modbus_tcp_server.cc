@@ -37,21 +37,29 @@ bool discard(int fd, int n, int byte_timeout_ms) {
 
 }  // namespace
 
+void ModbusTcpServer::check(const TcpServerConfig& config, const ConfigProblems& fail) {
+  in_addr bind{};
+  if (inet_pton(AF_INET, config.bind_address.c_str(), &bind) != 1)
+    fail("bind", "'" + config.bind_address + "': not an IPv4 address (a.b.c.d)");
+  if (config.max_connections < 1 || config.max_connections > 500)
+    fail("max_connections", std::to_string(config.max_connections) + ": expected 1..500");
+  if (auto a = AddressFilter::parse(config.allow); !a) fail("allow", a.error().message);
+  if (auto a = AddressFilter::parse(config.write_allow); !a) fail("write_allow", a.error().message);
+  if (config.byte_timeout_ms < 1) fail("byte_timeout_ms", "must be > 0");
+  if (config.send_timeout_ms < 1) fail("send_timeout_ms", "must be > 0");
+  if (config.idle_timeout_s < 0) fail("idle_timeout_s", "must be >= 0");
+}
+
 Result<std::unique_ptr<ModbusTcpServer>> ModbusTcpServer::start(const TcpServerConfig& config,
                                                                  PlcHandshake& plc) {
-  if (config.max_connections < 1 || config.max_connections > 500)
-    return Error{"max_connections " + std::to_string(config.max_connections) + ": expected 1..500"};
-  if (config.byte_timeout_ms < 1 || config.send_timeout_ms < 1 || config.idle_timeout_s < 0)
-    return Error{"byte_timeout_ms and send_timeout_ms must be > 0, idle_timeout_s >= 0"};
+  if (Status s = first_config_problem("", [&](const ConfigProblems& fail) { check(config, fail); }); !s)
+    return s.error();
   auto allow = AddressFilter::parse(config.allow);
-  if (!allow) return with_context("allow", allow.error());
   auto write_allow = AddressFilter::parse(config.write_allow);
-  if (!write_allow) return with_context("write_allow", write_allow.error());
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(config.port);
-  if (inet_pton(AF_INET, config.bind_address.c_str(), &addr.sin_addr) != 1)
-    return Error{"bind address '" + config.bind_address + "': not an IPv4 address"};
+  inet_pton(AF_INET, config.bind_address.c_str(), &addr.sin_addr);
 
   // A peer that vanishes mid-reply must not kill the process (libmodbus sends with MSG_NOSIGNAL
   // on Linux; this covers every other write).

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/config_check.h"
 #include "common/result.h"
 #include "common/unique_fd.h"
 #include "hal/plc/address_filter.h"
@@ -45,6 +46,9 @@ struct TcpServerStats {
 
 class ModbusTcpServer {
  public:
+  // Every problem with config, keyed as [modbus] names the field (bind, allow, max_connections, ...).
+  static void check(const TcpServerConfig& config, const ConfigProblems& fail);
+  // Error: the first problem check() finds, or the socket cannot be bound.
   static Result<std::unique_ptr<ModbusTcpServer>> start(const TcpServerConfig& config, PlcHandshake& plc);
   ~ModbusTcpServer();  // stops accepting, closes every connection, joins every thread
   ModbusTcpServer(const ModbusTcpServer&) = delete;

@@ -31,8 +31,8 @@ INTRINSICS = "intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n"
 FRAMES_PROCESSED, FRAMES_DROPPED, SEGMENTATION_TIME, POSE_TIME = 22, 24, 28, 29
 
 
-def edge(*args, **kw):
-    return subprocess.run([EDGE, *map(str, args)], capture_output=True, text=True, timeout=600, cwd=ROOT, **kw)
+def edge(*args, timeout=600, **kw):
+    return subprocess.run([EDGE, *map(str, args)], capture_output=True, text=True, timeout=timeout, cwd=ROOT, **kw)
 
 
 class EdgeTest(unittest.TestCase):
@@ -316,6 +316,34 @@ class EdgeTest(unittest.TestCase):
         r = edge("run", "-c", bad)
         self.assertEqual(r.returncode, 2)
         self.assertIn("modbus.port", r.stderr)
+
+    def test_check_config_refuses_what_run_refuses(self):
+        cases = [
+            ('[modbus.rtu]\ndevice = "/dev/null"\ndata_bits = 5\n', ":3:13: modbus.rtu.data_bits: 5: 7 or 8"),
+            ('[modbus.rtu]\ndevice = "/dev/null"\ndata_bits = 6\n', ":3:13: modbus.rtu.data_bits: 6: 7 or 8"),
+            ('[modbus]\nbind = "0.0.0.0x"\n', ":2:8: modbus.bind: '0.0.0.0x': not an IPv4 address"),
+            ('[modbus]\nbind = "::1"\n', ":2:8: modbus.bind: '::1': not an IPv4 address"),
+            ('[modbus]\nallow = ["10.0.0.0/33"]\n',
+             ":2:9: modbus.allow: client address '10.0.0.0/33': prefix length must be 0..32"),
+            ('[modbus]\nwrite_allow = ["127.0.0.1", "plc.local"]\n',
+             ":2:15: modbus.write_allow: client address 'plc.local': not an IPv4 address"),
+        ]
+        for text, message in cases:
+            with self.subTest(text=text):
+                cfg = self.dir / "refused.toml"
+                cfg.write_text(text)
+                checked = edge("check-config", cfg)
+                self.assertEqual(checked.returncode, 2, checked.stdout + checked.stderr)
+                self.assertIn(f"{cfg}{message}", checked.stderr)
+                run = edge("run", "-c", cfg, timeout=60)
+                self.assertEqual(run.returncode, 2, run.stdout + run.stderr)
+                self.assertIn(f"{cfg}{message}", run.stderr)
+        # What both accept: 7 data bits, an address and a network on the lists.
+        cfg = self.dir / "accepted.toml"
+        cfg.write_text('[modbus]\nbind = "127.0.0.1"\nallow = ["10.0.0.0/8", "127.0.0.1"]\n'
+                       'write_allow = ["127.0.0.1"]\n[modbus.rtu]\ndevice = "/dev/null"\ndata_bits = 7\n')
+        checked = edge("check-config", cfg)
+        self.assertEqual(checked.returncode, 0, checked.stderr)
 
     def test_every_subcommand_has_help(self):
         for sub in ("run", "replay", "record", "check-config"):
