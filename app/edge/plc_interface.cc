@@ -30,7 +30,9 @@ Result<std::unique_ptr<PlcInterface>> start_plc_interface(const EdgeConfig& conf
                  config.modbus.rtu.slave_id);
   }
   if (!config.gpio.chip.empty()) {
-    auto g = gpio::PlcGpio::start(config.gpio, *out->handshake);
+    gpio::PlcGpioConfig gc = config.gpio;
+    gc.log = [](const std::string& line) { spdlog::error("{}", line); };
+    auto g = gpio::PlcGpio::start(gc, *out->handshake);
     if (!g) return with_context("gpio", g.error());
     out->gpio = std::move(*g);
     spdlog::info("gpio on {} (trigger '{}')", config.gpio.chip, config.gpio.trigger.name);

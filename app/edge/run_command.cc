@@ -94,8 +94,10 @@ int run_command(const CommonArgs& common) {
   // A replayed camera carries its recording's timestamps, not this run's clock.
   lo.recorded_timestamps = config.camera.source.rfind("replay:", 0) == 0;
   EdgeLoop loop(lo, **source, **converter, **perception, publisher, hs, recorder.get(), sink);
+  const gpio::PlcGpio* gpio = (*plc)->gpio.get();
   ServiceHealth health(notifier, hs,
                        HealthOptions{.triggered = config.trigger.mode != TriggerMode::kFreeRun,
+                                     .trigger_input_failed = [gpio] { return gpio && gpio->trigger_failed(); },
                                      .heartbeat_ms = config.modbus.handshake.heartbeat_ms},
                        stop);
   loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });

@@ -15,6 +15,7 @@ const char* error_text(uint16_t code) {
     case plc::ErrorCode::kModelFailed: return "the model failed";
     case plc::ErrorCode::kTriggerTimeout: return "trigger timed out";
     case plc::ErrorCode::kConfig: return "configuration";
+    case plc::ErrorCode::kTriggerInput: return "GPIO trigger input failed";
   }
   return "unknown";
 }
@@ -38,6 +39,8 @@ ServiceHealth::ServiceHealth(const ServiceNotifier& notifier, const plc::PlcHand
 
 const char* ServiceHealth::stall_reason(const LoopProgress& p, uint16_t heartbeat) const {
   if (p.camera_lost) return "camera lost";
+  if (options_.triggered && options_.trigger_input_failed && options_.trigger_input_failed())
+    return "GPIO trigger input failed";
   if (p.captured == base_.captured) return "no frame from the camera";
   if (options_.triggered ? p.inference_passes == base_.inference_passes : p.processed == base_.processed)
     return "no frame through the model";

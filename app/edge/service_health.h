@@ -3,12 +3,13 @@
 // model is loaded before the loop starts), then a keep-alive only while the loop makes progress
 // (service_notifier.h sends them). Progress since the last keep-alive: frames from the camera
 // and the camera not lost, frames through the model (triggered: the inference thread back from
-// each trigger wait or model run), and the PLC interface's heartbeat advancing. A hung model, a
-// camera that stops delivering or a dead PLC interface stop the keep-alives, and the manager's
-// watchdog restarts the service. Runs on the loop's publishing thread (LoopPassHook); allocates
-// nothing.
+// each trigger wait or model run, while the trigger input lives), and the PLC interface's
+// heartbeat advancing. A hung model, a camera that stops delivering, a dead GPIO trigger input or
+// a dead PLC interface stop the keep-alives, and the manager's watchdog restarts the service.
+// Runs on the loop's publishing thread (LoopPassHook); allocates nothing.
 #include <atomic>
 #include <cstdint>
+#include <functional>
 
 #include "app/edge/loop.h"
 #include "app/edge/service_notifier.h"
@@ -18,6 +19,9 @@ namespace dfgap::edge {
 
 struct HealthOptions {
   bool triggered = false;          // trigger.mode gpio or modbus: frames go through only when triggered
+  // True once the trigger input is dead (the GPIO trigger thread ended on an error): from then
+  // on empty trigger waits are no progress, since no trigger can come. Empty: it never fails.
+  std::function<bool()> trigger_input_failed = nullptr;
   int64_t status_interval_ns = 10'000'000'000;  // STATUS lines without a watchdog
   int heartbeat_ms = 100;          // the PLC handshake's heartbeat period
 };

@@ -174,5 +174,76 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
   EXPECT_GE(after.size(), 2u);
 }
 
+// Triggered and idle: the inference thread's empty trigger waits keep the keep-alives going, until
+// the trigger input dies (a GPIO trigger thread ended on an error): no trigger can come any more,
+// so they stop and a status line says why. The loop's passes are given by hand; the notifier and
+// its socket, the handshake and its heartbeat are the real ones.
+TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
+  const auto dir = std::filesystem::temp_directory_path() / ("dfgap-health-gpio-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string socket_path = (dir / "notify").string();
+  UniqueFd manager(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
+  ASSERT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  const auto drain = [&] {
+    std::vector<std::string> out;
+    char message[1024];
+    for (ssize_t got; (got = ::recv(manager.get(), message, sizeof message, 0)) > 0;)
+      out.emplace_back(message, size_t(got));
+    return out;
+  };
+  ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
+  ::setenv("WATCHDOG_USEC", "400000", 1);  // keep-alives every 0.2 s
+  const ServiceNotifier notifier;  // sd_notify reads NOTIFY_SOCKET on each send: unset at the end
+
+  plc::HandshakeConfig hc;
+  hc.heartbeat_ms = 20;
+  auto plc = plc::PlcHandshake::create({}, hc);
+  ASSERT_TRUE(plc.ok()) << plc.error().message;
+  std::atomic<bool> stop{false}, input_failed{false};
+  ServiceHealth health(notifier, **plc,
+                       HealthOptions{.triggered = true,
+                                     .trigger_input_failed = [&] { return input_failed.load(); },
+                                     .heartbeat_ms = hc.heartbeat_ms},
+                       stop);
+  LoopProgress p;
+  // The camera streams and the inference thread comes back from a trigger wait every 100 ms; no
+  // trigger comes, so nothing goes through the model.
+  const auto idle_for = [&](milliseconds how_long) {
+    const int64_t end = monotonic_ns() + how_long.count() * 1000000;
+    while (monotonic_ns() < end) {
+      ++p.captured;
+      ++p.inference_passes;
+      health.on_pass(p, monotonic_ns());
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+  };
+  idle_for(milliseconds(1200));
+  const uint64_t while_alive = health.keepalives();
+  const auto alive_messages = drain();
+  input_failed = true;
+  idle_for(milliseconds(1200));
+  const uint64_t after_failure = health.keepalives() - while_alive;
+  const auto failed_messages = drain();
+  ::unsetenv("NOTIFY_SOCKET");
+  ::unsetenv("WATCHDOG_USEC");
+  std::filesystem::remove_all(dir);
+
+  EXPECT_GE(while_alive, 3u);  // about 6 in 1.2 s at 0.2 s
+  EXPECT_EQ(after_failure, 0u);
+  ASSERT_FALSE(alive_messages.empty());
+  EXPECT_EQ(alive_messages.front().rfind("READY=1", 0), 0u) << alive_messages.front();
+  bool said_why = false;
+  for (const std::string& m : failed_messages) {
+    EXPECT_EQ(m.find("WATCHDOG=1"), std::string::npos) << m;
+    said_why = said_why || (m.find("stalled for") != std::string::npos &&
+                                m.find("GPIO trigger input failed") != std::string::npos);
+  }
+  EXPECT_TRUE(said_why) << failed_messages.size() << " messages";
+}
+
 }  // namespace
 }  // namespace dfgap::edge

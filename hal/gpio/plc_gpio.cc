@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 namespace dfgap::gpio {
@@ -76,6 +77,16 @@ void PlcGpio::set(std::unique_ptr<OutputLine>& line, bool active) {
   if (line) (void)line->set(active);  // a failing set is retried by the next status change
 }
 
+// Once per service: the thread ends after it, and only a restart brings the line back.
+void PlcGpio::fail_trigger(const std::string& why) {
+  if (stop_ || trigger_failed_.exchange(true)) return;
+  plc_.set_error(plc::ErrorCode::kTriggerInput);
+  const std::string line = "gpio: trigger line '" + config_.trigger.name + "' on " + config_.chip + ": " + why +
+                           "; GPIO triggers are no longer seen (error 6)";
+  if (config_.log) config_.log(line);
+  else std::fprintf(stderr, "%s\n", line.c_str());
+}
+
 void PlcGpio::trigger_loop() {
   auto level = trigger_->value();
   bool stable = level.ok() && *level;  // the debounced logical level
@@ -93,16 +104,17 @@ void PlcGpio::trigger_loop() {
     if (o.accepted) ++accepted_;
     if (o.missed) ++missed_;
   };
+  const auto errno_text = [](const char* what) { return std::string(what) + ": " + std::strerror(errno); };
   while (!stop_) {
     pollfd p[2] = {{trigger_->fd(), POLLIN, 0}, {stop_fd_, POLLIN, 0}};
-    if (poll(p, 2, -1) < 0 && errno != EINTR) return;
+    if (poll(p, 2, -1) < 0 && errno != EINTR) return fail_trigger(errno_text("poll"));
     if (p[1].revents) return;
     if (!(p[0].revents & POLLIN)) {
-      if (p[0].revents & (POLLERR | POLLHUP | POLLNVAL)) return;  // the chip went away
+      if (p[0].revents & (POLLERR | POLLHUP | POLLNVAL)) return fail_trigger("the chip went away (poll error)");
       continue;
     }
     auto edge = trigger_->read_edge();
-    if (!edge) return;
+    if (!edge) return fail_trigger(edge.error().message);
     ++edges_;
     if (config_.debounce_ms == 0) {
       stable = edge->rising;
@@ -113,16 +125,18 @@ void PlcGpio::trigger_loop() {
     for (;;) {
       pollfd q[2] = {{trigger_->fd(), POLLIN, 0}, {stop_fd_, POLLIN, 0}};
       const int r = poll(q, 2, config_.debounce_ms);
-      if (r < 0 && errno != EINTR) return;
+      if (r < 0 && errno != EINTR) return fail_trigger(errno_text("poll"));
       if (q[1].revents) return;
       if (r == 0) break;
+      if (!(q[0].revents & POLLIN) && (q[0].revents & (POLLERR | POLLHUP | POLLNVAL)))
+        return fail_trigger("the chip went away (poll error)");
       if (q[0].revents & POLLIN) {
-        if (!trigger_->read_edge()) return;
+        if (auto e = trigger_->read_edge(); !e) return fail_trigger(e.error().message);
         ++edges_;
       }
     }
     level = trigger_->value();
-    if (!level) return;
+    if (!level) return fail_trigger(level.error().message);
     if (*level != stable) {
       stable = *level;
       if (activates(stable)) fire();

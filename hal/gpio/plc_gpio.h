@@ -4,6 +4,7 @@
 // Two threads: one turns debounced trigger edges into triggers, one drives the outputs from the
 // handshake's status (result-valid as a level or as a pulse per new result).
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -26,6 +27,8 @@ struct PlcGpioConfig {
   int debounce_ms = 5;             // the level must hold this long; 0: every edge counts
   LineConfig ready, busy, result_valid, error;  // empty names: not driven
   int result_valid_pulse_ms = 0;   // 0: level (follows RESULT_VALID); > 0: a pulse per new result
+  // Where the trigger thread reports the error it ends on (once); empty: stderr.
+  std::function<void(const std::string& line)> log;
 };
 
 struct PlcGpioStats {
@@ -43,19 +46,23 @@ class PlcGpio {
   PlcGpio(const PlcGpio&) = delete;
   PlcGpio& operator=(const PlcGpio&) = delete;
   PlcGpioStats stats() const;
+  // The trigger thread ended on a poll, read or level error: logged, ERROR_CODE 6 set, and no
+  // GPIO trigger is seen until the service restarts.
+  bool trigger_failed() const { return trigger_failed_; }
 
  private:
   PlcGpio(const PlcGpioConfig& config, plc::PlcHandshake& plc, int stop_fd);
   void trigger_loop();
   void output_loop();
   void set(std::unique_ptr<OutputLine>& line, bool active);
+  void fail_trigger(const std::string& why);
 
   const PlcGpioConfig config_;
   plc::PlcHandshake& plc_;
   const int stop_fd_;
   std::unique_ptr<InputLine> trigger_;
   std::unique_ptr<OutputLine> ready_, busy_, result_valid_, error_;
-  std::atomic<bool> stop_{false};
+  std::atomic<bool> stop_{false}, trigger_failed_{false};
   std::atomic<uint64_t> edges_{0}, triggers_{0}, accepted_{0}, missed_{0}, pulses_{0};
   std::thread trigger_thread_, output_thread_;
 };

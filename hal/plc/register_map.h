@@ -126,6 +126,7 @@ enum class ErrorCode : uint16_t {
   kModelFailed = 3,      // the network could not run
   kTriggerTimeout = 4,   // a trigger got no result within its deadline
   kConfig = 5,           // the configuration was refused (the service does not report ready)
+  kTriggerInput = 6,     // the GPIO trigger input failed (poll, read or level error): no GPIO trigger is seen
 };
 
 inline constexpr double kStageTimeUnitUs = 100;  // the diagnostics' stage times: 0.1 ms
