@@ -31,8 +31,8 @@ INTRINSICS = "intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n"
 FRAMES_PROCESSED, FRAMES_DROPPED, SEGMENTATION_TIME, POSE_TIME = 22, 24, 28, 29
 
 
-def edge(*args, **kw):
-    return subprocess.run([EDGE, *map(str, args)], capture_output=True, text=True, timeout=600, cwd=ROOT, **kw)
+def edge(*args, timeout=600, **kw):
+    return subprocess.run([EDGE, *map(str, args)], capture_output=True, text=True, timeout=timeout, cwd=ROOT, **kw)
 
 
 class EdgeTest(unittest.TestCase):
@@ -238,6 +238,61 @@ class EdgeTest(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, "".join(log))
         self.assertIn("triggers 3", "".join(log))
 
+    def test_looping_replay_of_unreadable_frames_idles_and_stops_on_sigterm(self):
+        # The shipped recording with every payload corrupted (headers and their CRCs intact).
+        bad = self.dir / "unreadable.dfrec"
+        bad.mkdir()
+        frames = 0
+        for seg in sorted(RECORDING.iterdir()):
+            data = bytearray(seg.read_bytes())
+            at = 32
+            while at + 64 <= len(data):
+                payload = int.from_bytes(data[at + 48:at + 52], "little")
+                data[at + 64 + payload // 2] ^= 0x5A
+                at += 64 + payload
+                frames += 1
+            (bad / seg.name).write_bytes(data)
+        self.assertEqual(frames, 4)
+        cfg = self.dir / "unreadable.toml"
+        # A long frame timeout: the stop must not wait for it.
+        cfg.write_text(CONFIG + f'[camera]\nsource = "replay:{bad}"\nloop = true\nwidth = 320\nheight = 320\n'
+                       'frame_timeout_ms = 20000\n' + INTRINSICS)
+        proc, port, log = self.start_run(cfg)
+        try:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and "none of the 4 frames could be read" not in log[-1]:
+                log.append(proc.stdout.readline())
+            self.assertIn("none of the 4 frames could be read in a whole pass", log[-1], "".join(log))
+            # Idle, not spinning through the recording: well under a core over 1.5 s.
+            tick = os.sysconf("SC_CLK_TCK")
+
+            def cpu_s():
+                fields = Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+                return (int(fields[11]) + int(fields[12])) / tick
+
+            before = cpu_s()
+            time.sleep(1.5)
+            used = cpu_s() - before
+            self.assertLess(used, 0.5, f"{used:.2f} s of CPU in 1.5 s")
+            c = ModbusTcpClient("127.0.0.1", port=port)
+            self.assertTrue(c.connect())
+            self.assertFalse(c.read_holding_registers(0, 10, slave=1).isError())  # the PLC side still answers
+            c.close()
+            t0 = time.monotonic()
+            proc.send_signal(signal.SIGTERM)
+            rest, _ = proc.communicate(timeout=30)
+            took = time.monotonic() - t0
+            log.append(rest)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        text = "".join(log)
+        self.assertEqual(proc.returncode, 0, text)
+        self.assertLess(took, 2.0, text)
+        self.assertIn("stopped by signal", text)
+        self.assertEqual(text.count("payload CRC mismatch"), 4, text)  # each frame reported once
+        print(f"unreadable looping replay: {used:.2f} s CPU in 1.5 s idle, stopped {took:.2f} s after SIGTERM")
+
     def test_record_then_replay(self):
         out = self.dir / "recorded.dfrec"
         cfg = self.dir / "record.toml"
@@ -261,6 +316,34 @@ class EdgeTest(unittest.TestCase):
         r = edge("run", "-c", bad)
         self.assertEqual(r.returncode, 2)
         self.assertIn("modbus.port", r.stderr)
+
+    def test_check_config_refuses_what_run_refuses(self):
+        cases = [
+            ('[modbus.rtu]\ndevice = "/dev/null"\ndata_bits = 5\n', ":3:13: modbus.rtu.data_bits: 5: 7 or 8"),
+            ('[modbus.rtu]\ndevice = "/dev/null"\ndata_bits = 6\n', ":3:13: modbus.rtu.data_bits: 6: 7 or 8"),
+            ('[modbus]\nbind = "0.0.0.0x"\n', ":2:8: modbus.bind: '0.0.0.0x': not an IPv4 address"),
+            ('[modbus]\nbind = "::1"\n', ":2:8: modbus.bind: '::1': not an IPv4 address"),
+            ('[modbus]\nallow = ["10.0.0.0/33"]\n',
+             ":2:9: modbus.allow: client address '10.0.0.0/33': prefix length must be 0..32"),
+            ('[modbus]\nwrite_allow = ["127.0.0.1", "plc.local"]\n',
+             ":2:15: modbus.write_allow: client address 'plc.local': not an IPv4 address"),
+        ]
+        for text, message in cases:
+            with self.subTest(text=text):
+                cfg = self.dir / "refused.toml"
+                cfg.write_text(text)
+                checked = edge("check-config", cfg)
+                self.assertEqual(checked.returncode, 2, checked.stdout + checked.stderr)
+                self.assertIn(f"{cfg}{message}", checked.stderr)
+                run = edge("run", "-c", cfg, timeout=60)
+                self.assertEqual(run.returncode, 2, run.stdout + run.stderr)
+                self.assertIn(f"{cfg}{message}", run.stderr)
+        # What both accept: 7 data bits, an address and a network on the lists.
+        cfg = self.dir / "accepted.toml"
+        cfg.write_text('[modbus]\nbind = "127.0.0.1"\nallow = ["10.0.0.0/8", "127.0.0.1"]\n'
+                       'write_allow = ["127.0.0.1"]\n[modbus.rtu]\ndevice = "/dev/null"\ndata_bits = 7\n')
+        checked = edge("check-config", cfg)
+        self.assertEqual(checked.returncode, 0, checked.stderr)
 
     def test_every_subcommand_has_help(self):
         for sub in ("run", "replay", "record", "check-config"):
