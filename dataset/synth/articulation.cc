@@ -11,6 +11,17 @@ Eigen::Matrix3d columns(const Eigen::Vector3d& x, const Eigen::Vector3d& y, cons
   return m;
 }
 
+// The rest-pose bounding box of every link's geometry, as float corners.
+void rest_bounds(const ArticulatedObject& obj, Eigen::Vector3f& lo, Eigen::Vector3f& hi) {
+  lo = Eigen::Vector3f::Constant(1e9f);
+  hi = Eigen::Vector3f::Constant(-1e9f);
+  for (const auto& l : obj.links)
+    for (const auto& p : l.mesh.positions) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+}
+
 }  // namespace
 
 ArticulatedObject::ArticulatedObject() { links.push_back(Link{"base", -1, {}, {}, std::nullopt, {}}); }
@@ -30,13 +41,15 @@ int ArticulatedObject::add_material(const Material& m) {
   return static_cast<int>(materials.size()) - 1;
 }
 
-void ArticulatedObject::normalize(double diagonal) {
-  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = Eigen::Vector3f::Constant(-1e9f);
-  for (const auto& l : links)
-    for (const auto& p : l.mesh.positions) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+double ArticulatedObject::rest_diagonal() const {
+  Eigen::Vector3f lo, hi;
+  rest_bounds(*this, lo, hi);
+  return static_cast<double>((hi - lo).norm());
+}
+
+double ArticulatedObject::normalize(double diagonal) {
+  Eigen::Vector3f lo, hi;
+  rest_bounds(*this, lo, hi);
   const Eigen::Vector3d center = ((lo + hi) / 2).cast<double>();
   const double s = diagonal / static_cast<double>((hi - lo).norm());
   for (auto& l : links) {
@@ -47,6 +60,17 @@ void ArticulatedObject::normalize(double diagonal) {
       l.joint.upper *= s;
     }
   }
+  return s;
+}
+
+PartBox fit_part_box(const Link& link) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
+  for (const auto& p : link.mesh.positions) {
+    const Eigen::Vector3d q = link.canonical.transpose() * p.cast<double>();
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  return {link.canonical * ((lo + hi) / 2), hi - lo};
 }
 
 std::vector<Eigen::Isometry3d> link_poses(const ArticulatedObject& obj, const std::vector<double>& q) {

@@ -47,9 +47,19 @@ struct ArticulatedObject {
   int add_material(const Material& m);
   void add(int link, const Mesh& mesh) { links[link].mesh.append(mesh); }
   // Moves and scales every link so the rest-pose bounding box is centred at the origin and its
-  // diagonal is `diagonal` metres.
-  void normalize(double diagonal);
+  // diagonal is `diagonal` metres; returns the scale factor applied.
+  double normalize(double diagonal);
+  // The diagonal of the rest-pose bounding box (metres as built: categories build at life size).
+  double rest_diagonal() const;
 };
+
+// The tight box of a GAPart link's rest geometry in its canonical frame (centre in object
+// coordinates): the annotations and the frame-convention test measure the same box.
+struct PartBox {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+PartBox fit_part_box(const Link& link);
 
 // Rest-to-posed transform of every link for one joint value per link (0 for fixed joints).
 std::vector<Eigen::Isometry3d> link_poses(const ArticulatedObject& obj, const std::vector<double>& qpos);

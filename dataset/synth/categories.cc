@@ -198,7 +198,9 @@ ArticulatedObject box(Rng& rng) {
                            deg(rng.uniform(60, 130)), pal.panel);
     if (rng.chance(0.4)) add_round_handle(o, lid, V(-D * 0.35, 0, H + t), kUp, std::min(W, D) * 0.07, pal.handle);
   } else {
-    lid = add_slider_lid(o, 0, V(0, 0, H - t / 2), V(D - 2 * t, W - t, t * 0.8), kLeft, W * rng.uniform(0.3, 0.8),
+    // A lid sitting in the opening that lifts out along its outward normal, as every slider lid
+    // does here (a sideways slide would put +z in the lid's plane, which a closed lid cannot show).
+    lid = add_slider_lid(o, 0, V(0, 0, H - t / 2), V(D - 2 * t, W - 2 * t, t * 0.8), kUp, H * rng.uniform(0.3, 0.8),
                          pal.panel, false);
     if (rng.chance(0.4)) add_round_handle(o, lid, V(0, -W * 0.35, H), kUp, std::min(W, D) * 0.06, pal.handle);
   }

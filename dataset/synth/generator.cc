@@ -41,18 +41,6 @@ CameraModel sample_camera(const SynthConfig& c, Rng& rng) {
   return cam;
 }
 
-// The tight box of a link's rest geometry in its canonical frame.
-void fit_part_box(const Link& link, V& center_rest, V& size) {
-  V lo = V::Constant(1e9), hi = V::Constant(-1e9);
-  for (const auto& p : link.mesh.positions) {
-    const V q = link.canonical.transpose() * p.cast<double>();
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
-  }
-  center_rest = link.canonical * ((lo + hi) / 2);
-  size = hi - lo;
-}
-
 }  // namespace
 
 Result<View> render_view(const SynthConfig& cfg, const ViewRequest& req) {
@@ -118,12 +106,11 @@ Result<View> render_view(const SynthConfig& cfg, const ViewRequest& req) {
     a.instance_id = next_instance;
     a.cls = *link.gapart;
     a.pixels = pixels_of_link[li];
-    V center_rest, size;
-    fit_part_box(link, center_rest, size);
+    const PartBox box = fit_part_box(link);
     a.R_world = T[li].rotation() * link.canonical;
-    a.T_world = T[li] * center_rest;
-    a.S = size;
-    const auto corners = canonical_corners(size);
+    a.T_world = T[li] * box.center;
+    a.S = box.size;
+    const auto corners = canonical_corners(box.size);
     for (int k = 0; k < 8; ++k) a.bbox_world[k] = a.R_world * corners[k] + a.T_world;
     view.parts.push_back(a);
     instance_of_link[li] = next_instance++;
