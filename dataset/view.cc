@@ -153,6 +153,12 @@ Result<ViewMeta> read_meta(const fs::path& dir, const std::string& name) {
     if (!v) return v.error();
     (key[0] == 'm' ? m.model_id : key[0] == 'c' ? m.camera_idx : m.render_idx) = *v;
   }
+  if (j->contains("object_scale")) {
+    auto s = r.number("object_scale");
+    if (!s) return s.error();
+    if (!(*s > 0)) return Error{path.string() + ": object_scale must be positive"};
+    m.object_scale = *s;
+  }
   if (auto q = j->find("joint_qpos"); q != j->end()) {
     if (!q->is_object()) return Error{path.string() + ": joint_qpos must be an object"};
     for (const auto& [k, v] : q->items()) {
@@ -290,6 +296,7 @@ Status write_view(const fs::path& dir, const View& v) {
       {"width", c.width},
       {"height", c.height},
       {"joint_qpos", q},
+      {"object_scale", v.meta.object_scale},
       {"camera_pos", json::vector(c.position)},
       {"camera_intrinsic", K},
       {"world2camera_rotation", R},

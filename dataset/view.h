@@ -63,6 +63,8 @@ struct ViewMeta {
   int render_idx = 0;
   CameraModel camera;
   std::vector<std::pair<std::string, double>> joint_qpos;  // radians or metres, joint order
+  // Rendered size over life size (1: metric); real GAPartNet renders lack it and read as 1.
+  double object_scale = 1.0;
 };
 
 struct View {

@@ -27,7 +27,9 @@ std::string slurp(const fs::path& p) {
 TEST(Fixture, RegeneratesByteForByte) {
   auto manifest = json::read_file(fixture_dir() / "manifest.json");
   ASSERT_TRUE(manifest) << manifest.error().message;
-  synth::SynthConfig cfg;
+  auto preset = synth::preset_config(manifest->value("camera_preset", std::string("gapartnet")));
+  ASSERT_TRUE(preset) << preset.error().message;
+  synth::SynthConfig cfg = *preset;
   cfg.width = (*manifest)["width"];
   cfg.height = (*manifest)["height"];
   cfg.min_part_pixels = (*manifest)["min_part_pixels"];

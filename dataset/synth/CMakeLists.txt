@@ -1,4 +1,4 @@
-add_library(dfgap_synth rng.h mesh.cc raster.cc shading.cc articulation.cc parts.cc categories.cc generator.cc)
+add_library(dfgap_synth rng.h mesh.cc raster.cc shading.cc articulation.cc parts.cc categories.cc sizes.cc config.cc camera.cc generator.cc)
 target_link_libraries(dfgap_synth PUBLIC dfgap_dataset Threads::Threads)
 
 add_executable(dfgap-synth synth_main.cc)

@@ -41,6 +41,12 @@ int ArticulatedObject::add_material(const Material& m) {
   return static_cast<int>(materials.size()) - 1;
 }
 
+Eigen::AlignedBox3d ArticulatedObject::rest_box() const {
+  Eigen::Vector3f lo, hi;
+  rest_bounds(*this, lo, hi);
+  return Eigen::AlignedBox3d(lo.cast<double>(), hi.cast<double>());
+}
+
 double ArticulatedObject::rest_diagonal() const {
   Eigen::Vector3f lo, hi;
   rest_bounds(*this, lo, hi);

@@ -49,7 +49,8 @@ struct ArticulatedObject {
   // Moves and scales every link so the rest-pose bounding box is centred at the origin and its
   // diagonal is `diagonal` metres; returns the scale factor applied.
   double normalize(double diagonal);
-  // The diagonal of the rest-pose bounding box (metres as built: categories build at life size).
+  // The rest-pose bounding box and its diagonal (metres as built: categories build at life size).
+  Eigen::AlignedBox3d rest_box() const;
   double rest_diagonal() const;
 };
 

@@ -10,6 +10,7 @@
 
 #include "common/atomic_file.h"
 #include "dataset/gapart.h"
+#include "dataset/synth/camera.h"
 #include "dataset/synth/categories.h"
 #include "dataset/synth/raster.h"
 #include "dataset/synth/rng.h"
@@ -21,26 +22,6 @@ namespace {
 
 using V = Eigen::Vector3d;
 
-double deg(double d) { return d * std::numbers::pi / 180; }
-
-CameraModel sample_camera(const SynthConfig& c, Rng& rng) {
-  CameraModel cam;
-  cam.width = c.width;
-  cam.height = c.height;
-  const double f = (c.width / 2.0) / std::tan(deg(c.fov_deg) / 2);
-  cam.K << f, 0, (c.width - 1) / 2.0, 0, f, (c.height - 1) / 2.0, 0, 0, 1;
-  const double polar = deg(rng.uniform(c.polar_min_deg, c.polar_max_deg));
-  const double az = deg(rng.uniform(c.azimuth_min_deg, c.azimuth_max_deg));
-  const double r = rng.uniform(c.radius_min, c.radius_max);
-  cam.position = r * V(std::sin(polar) * std::cos(az), std::sin(polar) * std::sin(az), std::cos(polar));
-  const V target(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
-  const V forward = (target - cam.position).normalized();
-  const V right = forward.cross(V::UnitZ()).normalized();
-  const V down = forward.cross(right);
-  cam.cam_to_world << right, down, forward;
-  return cam;
-}
-
 }  // namespace
 
 Result<View> render_view(const SynthConfig& cfg, const ViewRequest& req) {
@@ -48,7 +29,8 @@ Result<View> render_view(const SynthConfig& cfg, const ViewRequest& req) {
   auto built = build_object(req.category, object_rng);
   if (!built) return built.error();
   ArticulatedObject& obj = *built;
-  obj.normalize(object_rng.uniform(cfg.diagonal_min, cfg.diagonal_max));
+  const double scale =
+      obj.normalize(cfg.metric_scale ? obj.rest_diagonal() : object_rng.uniform(cfg.diagonal_min, cfg.diagonal_max));
 
   Rng rng(req.view_seed);
   const std::vector<double> q = sample_joint_state(obj, rng);
@@ -58,7 +40,8 @@ Result<View> render_view(const SynthConfig& cfg, const ViewRequest& req) {
   view.meta.model_id = req.model_id;
   view.meta.render_idx = req.render_idx;
   view.meta.name = view_name(req.category, req.model_id, 0, req.render_idx);
-  view.meta.camera = sample_camera(cfg, rng);
+  view.meta.object_scale = scale;
+  view.meta.camera = sample_camera(cfg, obj.rest_box(), rng);
   const CameraModel& cam = view.meta.camera;
   for (size_t i = 1; i < obj.links.size(); ++i)
     if (obj.links[i].joint.type != JointType::kFixed) view.meta.joint_qpos.emplace_back("joint_" + std::to_string(i), q[i]);
@@ -205,7 +188,7 @@ std::vector<ViewRequest> plan_split(const SplitSpec& spec, uint64_t seed) {
 }
 
 Status generate_split(const fs::path& dir, const SynthConfig& cfg, const std::vector<ViewRequest>& views,
-                      int threads, const Progress& progress, StageTimes* times) {
+                      int threads, const Progress& progress, StageTimes* times, PartCounts* counts) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return Error{dir.string() + ": cannot create: " + ec.message()};
@@ -223,6 +206,8 @@ Status generate_split(const fs::path& dir, const SynthConfig& cfg, const std::ve
       auto view = render_view(cfg, views[i]);
       const auto t1 = std::chrono::steady_clock::now();
       Status s = view ? write_view(dir, *view) : Status(view.error());
+      if (view && counts)
+        for (const auto& p : view->parts) counts->per_class[static_cast<size_t>(p.cls)]++;
       if (times) {
         const auto t2 = std::chrono::steady_clock::now();
         times->render_us += std::chrono::duration_cast<std::chrono::microseconds>(t1 - t0).count();

@@ -1,7 +1,8 @@
 #pragma once
-// From a seed to GAPartNet-style views: builds an object of a category, samples its joint state,
-// a camera on GAPartNet's sphere and the lights, renders, and annotates every visible GAPart.
+// From a seed to GAPartNet-style views: builds an object of a category, places it (life size or
+// GAPartNet's normalised size), samples its joint state, a camera of the preset and the lights, renders, and annotates every visible GAPart.
 // Each view depends only on its own seeds, so views can be made in any order on any thread.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -10,21 +11,11 @@
 #include <vector>
 
 #include "common/result.h"
+#include "dataset/gapart.h"
+#include "dataset/synth/config.h"
 #include "dataset/view.h"
 
 namespace dfgap::synth {
-
-struct SynthConfig {
-  int width = 320;
-  int height = 320;
-  double fov_deg = 35.0;  // GAPartNet's camera; fx = (width / 2) / tan(fov / 2)
-  double polar_min_deg = 30, polar_max_deg = 80;
-  double azimuth_min_deg = 120, azimuth_max_deg = 240;
-  double radius_min = 3.5, radius_max = 5.5;
-  double diagonal_min = 1.5, diagonal_max = 2.2;  // object size after normalisation (metres)
-  int min_part_pixels = 10;  // smaller visible parts are labelled object body
-  double noise_max = 3.0;    // sensor noise sigma, 8-bit levels
-};
 
 struct ViewRequest {
   std::string category;
@@ -57,10 +48,15 @@ struct StageTimes {
   std::atomic<int64_t> write_us{0};
 };
 
+// Annotated parts per class over the views written: the benchmark's class balance.
+struct PartCounts {
+  std::array<std::atomic<int64_t>, kNumPartClasses> per_class{};
+};
+
 // Renders and writes the split's views with `threads` workers, then its index.txt.
 Status generate_split(const std::filesystem::path& split_dir, const SynthConfig& config,
                       const std::vector<ViewRequest>& views, int threads, const Progress& progress = {},
-                      StageTimes* times = nullptr);
+                      StageTimes* times = nullptr, PartCounts* counts = nullptr);
 
 // The default benchmark: train / val / test-seen / test-unseen (GAPartNet's split by category).
 std::vector<SplitSpec> default_splits(int train_objects, int eval_objects, int views_per_object);

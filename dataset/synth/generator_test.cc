@@ -147,5 +147,67 @@ TEST(Generator, CameraFollowsGAPartNetsSphere) {
   }
 }
 
+// The gripper preset: life-size objects, a 65 deg 4:3 camera in front of the object's front face,
+// at arm's length and within 45 deg of its normal, looking at the object.
+TEST(Generator, CameraFollowsTheGripperPreset) {
+  auto preset = preset_config("gripper");
+  ASSERT_TRUE(preset);
+  EXPECT_EQ(preset->width, 640);
+  EXPECT_EQ(preset->height, 480);
+  SynthConfig cfg = *preset;
+  cfg.width = 160;
+  cfg.height = 120;
+  int views = 0;
+  for (const auto& cat : buildable_categories()) {
+    for (uint64_t s = 0; s < 6; ++s) {
+      const ViewRequest req = request(std::string(cat), s);
+      auto v = render_view(cfg, req);
+      ASSERT_TRUE(v) << v.error().message;
+      EXPECT_EQ(v->meta.object_scale, 1.0);
+      Rng rng(req.object_seed);
+      auto obj = build_object(req.category, rng);
+      ASSERT_TRUE(obj);
+      obj->normalize(obj->rest_diagonal());
+      const Eigen::AlignedBox3d box = obj->rest_box();
+      const CameraModel& c = v->meta.camera;
+      EXPECT_NEAR(c.K(0, 0), 80 / std::tan(32.5 * std::numbers::pi / 180), 1e-9);
+      EXPECT_NEAR(c.K(1, 2), 59.5, 1e-9);
+      const double ahead = box.min().x() - c.position.x();  // distance in front of the front face
+      EXPECT_GE(ahead, 0.3 * std::cos(45 * std::numbers::pi / 180) - 1e-9) << cat;
+      EXPECT_LE(ahead, 1.5 + 1e-9) << cat;
+      const Eigen::Vector3d back = -c.cam_to_world.col(2);  // from the aim point to the camera
+      EXPECT_GE(back.dot(Eigen::Vector3d(-1, 0, 0)), std::cos(45 * std::numbers::pi / 180) - 1e-9) << cat;
+      // The optical axis meets the front face's plane inside the face.
+      const Eigen::Vector3d f = c.cam_to_world.col(2);
+      const Eigen::Vector3d hit = c.position + f * ((box.min().x() - c.position.x()) / f.x());
+      EXPECT_GE(hit.y(), box.min().y() - 1e-9) << cat;
+      EXPECT_LE(hit.y(), box.max().y() + 1e-9) << cat;
+      EXPECT_GE(hit.z(), box.min().z() - 1e-9) << cat;
+      EXPECT_LE(hit.z(), box.max().z() + 1e-9) << cat;
+      int object_pixels = 0;
+      for (int y = 0; y < c.height; ++y)
+        for (int x = 0; x < c.width; ++x) object_pixels += v->instance.at<int32_t>(y, x) != kPixelBackground;
+      EXPECT_GT(object_pixels, 20) << cat << " seed " << s;
+      ++views;
+    }
+  }
+  EXPECT_EQ(views, 6 * static_cast<int>(buildable_categories().size()));
+}
+
+TEST(Generator, MetafileRecordsTheObjectScale) {
+  SynthConfig cfg = small_config();
+  const ViewRequest req = request("Remote", 3);
+  auto v = render_view(cfg, req);
+  ASSERT_TRUE(v);
+  Rng rng(req.object_seed);
+  auto obj = build_object(req.category, rng);
+  ASSERT_TRUE(obj);
+  // GAPartNet's preset rescales to a 1.5-2.2 m diagonal: a 0.2 m remote is blown up about tenfold.
+  const double life = obj->rest_diagonal();
+  EXPECT_GE(v->meta.object_scale * life, cfg.diagonal_min - 1e-6);
+  EXPECT_LE(v->meta.object_scale * life, cfg.diagonal_max + 1e-6);
+  EXPECT_GT(v->meta.object_scale, 5.0);
+}
+
 }  // namespace
 }  // namespace dfgap::synth

@@ -16,25 +16,33 @@ struct VisibilityBuffer {
   std::vector<int32_t> triangle;  // index into the triangle list; -1 where nothing was hit
 };
 
-// Perspective-correct barycentric weights of a pixel inside a projected triangle.
+// Perspective-correct barycentric weights of a pixel inside a projected triangle. A triangle
+// crossing the near plane is drawn clipped; its weights then come from the camera-space vertices.
 struct ScreenTriangle {
   Eigen::Vector2f s[3];
   float inv_z[3];
   float inv_area;
+  bool clipped = false;
+  Eigen::Vector3f cam[3];
 };
 
 class Rasterizer {
  public:
-  // Pixel centres are at integer coordinates (OpenCV's convention); triangles with a vertex
-  // nearer than near_z are dropped (the camera is always metres away from the object).
+  // Pixel centres are at integer coordinates (OpenCV's convention); triangles are clipped at
+  // near_z (a wrist camera is centimetres from parts of a large object).
   void draw(const std::vector<Eigen::Vector3f>& cam_positions, const std::vector<Eigen::Vector3i>& triangles,
             const Eigen::Matrix3d& K, int width, int height, float near_z = 0.05f);
   const VisibilityBuffer& buffer() const { return buf_; }
   Eigen::Vector3f barycentric(int triangle, float u, float v) const;
 
  private:
+  // Writes triangle `id` into the buffer where the screen triangle (s, inv_z) is nearest.
+  void fill(const Eigen::Vector2f s[3], const float inv_z[3], int32_t id);
+  void draw_clipped(const Eigen::Vector3f p[3], int32_t id);
+
   VisibilityBuffer buf_;
   std::vector<ScreenTriangle> screen_;
+  float fx_ = 1, fy_ = 1, cx_ = 0, cy_ = 0, near_z_ = 0.05f;
 };
 
 }  // namespace dfgap::synth

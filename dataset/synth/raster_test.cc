@@ -51,11 +51,36 @@ TEST(Rasterizer, NearerTriangleWinsAndDepthIsPerspectiveCorrect) {
 }
 
 TEST(Rasterizer, DropsTrianglesBehindTheCamera) {
-  std::vector<Eigen::Vector3f> p = {{-1, -1, -1}, {1, -1, 2}, {0, 1, 2}};
+  std::vector<Eigen::Vector3f> p = {{-1, -1, -1}, {1, -1, -2}, {0, 1, -0.5f}};
   std::vector<Eigen::Vector3i> t = {{0, 1, 2}};
   Rasterizer r;
   r.draw(p, t, K10(), 11, 11);
   for (int32_t id : r.buffer().triangle) EXPECT_EQ(id, -1);
+}
+
+// A floor passing under and behind a close camera (the wrist camera's case): its triangles cross
+// the near plane, and the part in front is drawn with the floor's depth and weights.
+TEST(Rasterizer, ClipsTrianglesCrossingTheNearPlane) {
+  // The plane y = 0.5 for z in [-1, 5]: the ray through pixel row v meets it at z = 5 / (v - 5).
+  std::vector<Eigen::Vector3f> p = {{-2, 0.5f, -1}, {2, 0.5f, -1}, {2, 0.5f, 5}, {-2, 0.5f, 5}};
+  std::vector<Eigen::Vector3i> t = {{0, 1, 2}, {0, 2, 3}};
+  Rasterizer r;
+  r.draw(p, t, K10(), 11, 11);
+  const auto& b = r.buffer();
+  for (int v : {7, 8, 10}) {
+    const size_t i = static_cast<size_t>(v) * 11 + 5;
+    ASSERT_GE(b.triangle[i], 0) << "row " << v;
+    EXPECT_NEAR(b.depth[i], 5.0 / (v - 5), 1e-4) << "row " << v;
+    const Eigen::Vector3f w = r.barycentric(b.triangle[i], 5, static_cast<float>(v));
+    EXPECT_NEAR(w.sum(), 1.0f, 1e-5);
+    EXPECT_GE(w.minCoeff(), -1e-5f);
+    // The weights give back the point the ray hits.
+    const Eigen::Vector3i& tri = t[static_cast<size_t>(b.triangle[i])];
+    const Eigen::Vector3f x = w[0] * p[tri[0]] + w[1] * p[tri[1]] + w[2] * p[tri[2]];
+    EXPECT_NEAR(x.z(), 5.0 / (v - 5), 1e-4);
+    EXPECT_NEAR(x.y(), 0.5, 1e-5);
+  }
+  for (int v = 0; v <= 5; ++v) EXPECT_EQ(b.triangle[static_cast<size_t>(v) * 11 + 5], -1) << "row " << v;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "common/json_fields.h"
 #include "dataset/synth/generator.h"
+#include "dataset/synth/sizes.h"
 
 namespace fs = std::filesystem;
 using namespace dfgap;
@@ -16,13 +17,50 @@ using namespace dfgap::synth;
 
 namespace {
 
-constexpr int kGeneratorVersion = 1;
+constexpr int kGeneratorVersion = 2;  // 2: camera presets, object_scale, lifting Box lids
 
-void add_render_options(CLI::App* app, SynthConfig& cfg) {
-  app->add_option("--size", cfg.width, "Image width and height in pixels (320 edge, 800 paper)")
+// What the command line sets on top of a preset; applied once the preset is known.
+struct RenderOptions {
+  std::string camera = "gapartnet";
+  int size = 0;  // image width; 0: the preset's native size
+  int min_part_pixels = 10;
+};
+
+void add_render_options(CLI::App* app, RenderOptions& o) {
+  app->add_option("--camera", o.camera,
+                  "Camera preset: gapartnet (GAPartNet's 3.5-5.5 m sphere, normalised objects, 320x320) or "
+                  "gripper (wrist camera 0.3-1.5 m in front of life-size objects, 65 deg, 640x480)")
+      ->capture_default_str()->check(CLI::IsMember(std::vector<std::string>(preset_names().begin(), preset_names().end())));
+  app->add_option("--size", o.size, "Image width in pixels, the height following the preset's aspect (default: the preset's; 800 for the paper's gapartnet)")
       ->check(CLI::Range(64, 2048));
-  app->add_option("--min-part-pixels", cfg.min_part_pixels, "Parts with fewer visible pixels count as object body")
-      ->check(CLI::Range(1, 100000));
+  app->add_option("--min-part-pixels", o.min_part_pixels, "Parts with fewer visible pixels count as object body")
+      ->capture_default_str()->check(CLI::Range(1, 100000));
+}
+
+Result<SynthConfig> render_config(const RenderOptions& o) {
+  auto cfg = preset_config(o.camera);
+  if (!cfg) return cfg.error();
+  if (o.size > 0) {
+    cfg->height = static_cast<int>(std::lround(static_cast<double>(o.size) * cfg->height / cfg->width));
+    cfg->width = o.size;
+  }
+  cfg->min_part_pixels = o.min_part_pixels;
+  return cfg;
+}
+
+// Parts per class of one split and their share, for the summary and the manifest.
+json::json class_balance(const PartCounts& counts) {
+  int64_t total = 0;
+  for (const auto& c : counts.per_class) total += c.load();
+  json::json j = json::json::object();
+  for (int i = 0; i < kNumPartClasses; ++i) j[std::string(part_class_name(static_cast<PartClass>(i)))] = counts.per_class[i].load();
+  std::printf("  %-20s %8s %7s\n", "class", "parts", "share");
+  for (int i = 0; i < kNumPartClasses; ++i) {
+    const int64_t n = counts.per_class[i].load();
+    std::printf("  %-20s %8lld %6.1f%%\n", std::string(part_class_name(static_cast<PartClass>(i))).c_str(),
+                static_cast<long long>(n), total ? 100.0 * static_cast<double>(n) / static_cast<double>(total) : 0.0);
+  }
+  return j;
 }
 
 Progress terminal_progress(const std::string& label) {
@@ -36,10 +74,23 @@ Progress terminal_progress(const std::string& label) {
 }
 
 json::json config_json(const SynthConfig& c, uint64_t seed) {
-  return {{"generator_version", kGeneratorVersion}, {"seed", seed}, {"width", c.width}, {"height", c.height},
-          {"fov_deg", c.fov_deg}, {"polar_deg", {c.polar_min_deg, c.polar_max_deg}},
-          {"azimuth_deg", {c.azimuth_min_deg, c.azimuth_max_deg}}, {"radius_m", {c.radius_min, c.radius_max}},
-          {"object_diagonal_m", {c.diagonal_min, c.diagonal_max}}, {"min_part_pixels", c.min_part_pixels}};
+  json::json j = {{"generator_version", kGeneratorVersion}, {"seed", seed}, {"camera_preset", preset_name(c.preset)},
+                  {"width", c.width}, {"height", c.height}, {"fov_deg", c.fov_deg},
+                  {"min_part_pixels", c.min_part_pixels}};
+  if (c.preset == CameraPreset::kGripper) {
+    j["front_distance_m"] = {c.front_distance_min, c.front_distance_max};
+    j["front_cone_deg"] = c.front_cone_deg;
+    j["elevation_deg"] = {c.elevation_min_deg, c.elevation_max_deg};
+  } else {
+    j["polar_deg"] = {c.polar_min_deg, c.polar_max_deg};
+    j["azimuth_deg"] = {c.azimuth_min_deg, c.azimuth_max_deg};
+    j["radius_m"] = {c.radius_min, c.radius_max};
+  }
+  if (c.metric_scale)
+    j["object_scale"] = "metric";
+  else
+    j["object_diagonal_m"] = {c.diagonal_min, c.diagonal_max};
+  return j;
 }
 
 uint64_t directory_bytes(const fs::path& dir) {
@@ -49,12 +100,28 @@ uint64_t directory_bytes(const fs::path& dir) {
   return total;
 }
 
+// The size table of docs/dataset.md: life-size extents per category.
+int print_sizes(int objects, uint64_t seed) {
+  std::printf("| category | width (m) | depth (m) | height (m) | diagonal (m) |\n|---|---|---|---|---|\n");
+  for (const auto& c : measure_sizes(objects, seed)) {
+    auto cell = [](const Spread& s) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.2f-%.2f (%.2f)", s.min, s.max, s.median);
+      return std::string(b);
+    };
+    std::printf("| %s | %s | %s | %s | %s |\n", c.category.c_str(), cell(c.width).c_str(), cell(c.depth).c_str(),
+                cell(c.height).c_str(), cell(c.diagonal).c_str());
+  }
+  std::printf("min-max (median) over %d objects per category, rest pose\n", objects);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"dfgap-synth: the procedural GAPartNet-like benchmark"};
   app.require_subcommand(1);
-  SynthConfig cfg;
+  RenderOptions render;
   uint64_t seed = 1;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 
@@ -70,7 +137,7 @@ int main(int argc, char** argv) {
   gen->add_option("--views-per-object", views_per_object, "Views of each object")->capture_default_str()->check(CLI::Range(1, 100));
   gen->add_option("--splits", only, "Only these splits (default: all four)")->delimiter(',');
   gen->add_option("--threads", threads, "Worker threads")->capture_default_str()->check(CLI::Range(1, 64));
-  add_render_options(gen, cfg);
+  add_render_options(gen, render);
 
   auto* bench = app.add_subcommand("bench", "Time the generation of N views (written to a scratch folder)");
   int bench_views = 10000;
@@ -80,10 +147,20 @@ int main(int argc, char** argv) {
   bench->add_option("--out", bench_dir, "Scratch folder (removed afterwards unless --keep)")->capture_default_str();
   bench->add_flag("--keep", keep, "Keep the generated views");
   bench->add_option("--threads", threads, "Worker threads")->capture_default_str()->check(CLI::Range(1, 64));
-  add_render_options(bench, cfg);
+  add_render_options(bench, render);
+
+  auto* sizes = app.add_subcommand("sizes", "Life-size extents of N objects per category (metres)");
+  int size_objects = 200;
+  sizes->add_option("--objects", size_objects, "Objects per category")->capture_default_str()->check(CLI::Range(1, 100000));
 
   CLI11_PARSE(app, argc, argv);
-  cfg.height = cfg.width;
+  if (*sizes) return print_sizes(size_objects, seed);
+  auto parsed = render_config(render);
+  if (!parsed) {
+    std::cerr << "dfgap-synth: " << parsed.error().message << "\n";
+    return 2;
+  }
+  const SynthConfig cfg = *parsed;
 
   if (*gen) {
     std::error_code ec;
@@ -97,7 +174,8 @@ int main(int argc, char** argv) {
     for (const auto& spec : default_splits(train_objects, eval_objects, views_per_object)) {
       if (!only.empty() && std::find(only.begin(), only.end(), spec.name) == only.end()) continue;
       const auto views = plan_split(spec, seed);
-      Status s = generate_split(out / spec.name, cfg, views, threads, terminal_progress(spec.name));
+      PartCounts counts;
+      Status s = generate_split(out / spec.name, cfg, views, threads, terminal_progress(spec.name), nullptr, &counts);
       if (!s) {
         std::cerr << "dfgap-synth: " << s.error().message << "\n";
         return 1;
@@ -106,6 +184,8 @@ int main(int argc, char** argv) {
       for (const auto& v : views) cats[v.category] = cats.value(v.category, 0) + 1;
       manifest["splits"][spec.name] = {{"seen_categories", spec.seen}, {"objects", spec.objects}, {"views_per_object", spec.views_per_object},
                                        {"views", views.size()}, {"views_per_category", cats}};
+      std::printf("%s: %zu views, annotated parts per class:\n", spec.name.c_str(), views.size());
+      manifest["splits"][spec.name]["parts_per_class"] = class_balance(counts);
     }
     if (auto s = json::write_file(out / "manifest.json", manifest, 2); !s) {
       std::cerr << "dfgap-synth: " << s.error().message << "\n";

@@ -145,6 +145,7 @@ class ViewMeta:
     camera_idx: int = 0
     render_idx: int = 0
     joint_qpos: Dict[str, float] = field(default_factory=dict)  # radians or metres, file order
+    object_scale: float = 1.0  # rendered size over life size (1: metric; absent in GAPartNet's)
 
     def world_to_camera(self, p_world: np.ndarray) -> np.ndarray:
         """World points (3 or Nx3) to camera coordinates."""
@@ -349,8 +350,11 @@ def read_meta(split_dir: PathLike, name: str) -> ViewMeta:
             raise _err(path, "field 'joint_qpos' must be an object")
         for k, v in q.items():
             qpos[str(k)] = _number(v, path, f"joint_qpos.{k}")
+    scale = _number(j["object_scale"], path, "object_scale") if "object_scale" in j else 1.0
+    if not scale > 0:
+        raise _err(path, "field 'object_scale' must be positive")
     return ViewMeta(name=name, width=w, height=h, K=K, cam_to_world=R, cam_position=t,
-                    category=category, joint_qpos=qpos, **ids)
+                    category=category, joint_qpos=qpos, object_scale=scale, **ids)
 
 
 def _load_bbox_dict(split_dir: Path, name: str) -> Tuple[Path, Any]:
