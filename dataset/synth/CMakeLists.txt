@@ -4,5 +4,5 @@ target_link_libraries(dfgap_synth PUBLIC dfgap_dataset Threads::Threads)
 add_executable(dfgap-synth synth_main.cc)
 target_link_libraries(dfgap-synth PRIVATE dfgap_synth CLI11::CLI11)
 
-dfgap_test(synth_test raster_test.cc articulation_test.cc generator_test.cc frame_convention_test.cc)
+dfgap_test(synth_test raster_test.cc articulation_test.cc generator_test.cc frame_convention_test.cc sizes_test.cc)
 target_link_libraries(synth_test PRIVATE dfgap_synth)
