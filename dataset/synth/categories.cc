@@ -391,21 +391,26 @@ ArticulatedObject refrigerator(Rng& rng) {
   return o;
 }
 
+// Standing on its end, as GAPartNet's suitcases stand: the front shell is the lid, hinged on a
+// side edge, and the carrying handle on top lifts up as a bucket's does, so every carrying handle
+// reaches up at rest (it used to stick out of the front wall of a suitcase lying flat).
 ArticulatedObject suitcase(Rng& rng) {
   ArticulatedObject o;
   Palette pal = make_palette(o, rng);
   pal.body = o.add_material(rng.chance(0.5) ? plastic_material(rng) : rubber_material(rng));
   pal.panel = pal.body;
   const double L = rng.uniform(0.5, 0.75), Wd = rng.uniform(0.35, 0.5), h = rng.uniform(0.08, 0.13);
-  add_shell(o, 0, V(0, 0, h / 2), V(Wd, L, h), kUp, 0.015, pal.body);
-  const int lid = add_hinged_panel(o, 0, PartClass::kHingeLid, V(0, 0, h + h * 0.4), V(Wd, L, h * 0.8),
-                                   V(Wd / 2, 0, h), kLeft, kUp, deg(rng.uniform(40, 110)), pal.panel);
-  (void)lid;
-  // The carrying handle folds flat against the front wall.
-  add_hinge_handle(o, 0, V(-Wd / 2, L * 0.15, h * 0.5), V(-Wd / 2, -L * 0.15, h * 0.5), kFront, h * 0.6, 0.014, 0,
-                   deg(rng.uniform(60, 100)), pal.accent, false);
+  // The back shell, h deep behind x = 0 and open to the front; the lid, 0.8 h deep, in front.
+  add_shell(o, 0, V(h / 2, 0, L / 2), V(h, Wd, L), kFront, 0.015, pal.body);
+  const double hinge_y = rng.chance(0.5) ? Wd / 2 : -Wd / 2;
+  add_hinged_panel(o, 0, PartClass::kHingeLid, V(-h * 0.4, 0, L / 2), V(h * 0.8, Wd, L), V(0, hinge_y, L / 2), kUp,
+                   kFront, deg(rng.uniform(40, 110)), pal.panel);
+  const double px = h * 0.3, py = Wd * rng.uniform(0.15, 0.22);
+  for (int s = -1; s <= 1; s += 2) o.add(0, make_box(V(px, s * py, L + 0.005), V(0.03, 0.02, 0.01), pal.accent));
+  add_hinge_handle(o, 0, V(px, py, L + 0.01), V(px, -py, L + 0.01), kUp, h * 0.6, 0.014, deg(-85), deg(85),
+                   pal.accent, false);
   if (rng.chance(0.5))
-    add_line_handle(o, 0, V(0, L / 2, h * 0.5), kLeft, V(1, 0, 0), Wd * 0.35, 0.012, pal.accent, true);
+    add_line_handle(o, 0, V(h * 0.5, Wd / 2, L * 0.5), kLeft, kUp, L * 0.3, 0.012, pal.accent, true);
   return o;
 }
 

@@ -91,6 +91,7 @@ V vertex_mean(const Link& l) {
 class Checker {
  public:
   Checker(const ArticulatedObject& o, int link) : o_(o), l_(o.links[link]), link_(link) {
+    upright_suitcase_ = o.category == "Suitcase";
     box_ = fit_part_box(l_);
     x_ = l_.canonical.col(0);
     y_ = l_.canonical.col(1);
@@ -190,7 +191,9 @@ class Checker {
     const V r_in_plane = r - z_ * z_.dot(r);  // the hinge line sits on the panel's outer face
     if (r_in_plane.normalized().dot(y_) < kCos) fail("+y does not point from the hinge to the free edge");
     if (a.cross(r).dot(z_) <= 0) fail("opening does not swing the panel out along +z");
-    if (*l_.gapart == PartClass::kHingeLid && z_.z() < kCos) fail("closed lid +z is not world up");
+    if (*l_.gapart != PartClass::kHingeLid) return;
+    if (upright_suitcase_ && z_.dot(V(-1, 0, 0)) < kCos) fail("an upright suitcase's closed lid +z is not its front");
+    if (!upright_suitcase_ && z_.z() < kCos) fail("closed lid +z is not world up");
   }
 
   // Carrying handles: +x the pivot axis, +z from the pivot line towards the grip.
@@ -206,6 +209,7 @@ class Checker {
   int link_;
   PartBox box_;
   V x_, y_, z_;
+  bool upright_suitcase_ = false;  // its lid is its front shell (as in GAPartNet)
   std::vector<std::string> failures_;
 };
 
