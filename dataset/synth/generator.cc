@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <numbers>
 #include <thread>
 
 #include "common/atomic_file.h"
@@ -18,11 +17,6 @@
 namespace fs = std::filesystem;
 
 namespace dfgap::synth {
-namespace {
-
-using V = Eigen::Vector3d;
-
-}  // namespace
 
 Result<View> render_view(const SynthConfig& cfg, const ViewRequest& req) {
   Rng object_rng(req.object_seed);

@@ -1,6 +1,7 @@
 #pragma once
 // From a seed to GAPartNet-style views: builds an object of a category, places it (life size or
-// GAPartNet's normalised size), samples its joint state, a camera of the preset and the lights, renders, and annotates every visible GAPart.
+// GAPartNet's normalised size), samples its joint state, a camera of the preset and the lights,
+// renders, and annotates every visible GAPart.
 // Each view depends only on its own seeds, so views can be made in any order on any thread.
 #include <array>
 #include <atomic>
