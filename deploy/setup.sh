@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages of deploy/debian-packages.txt (apt-get update only when something
-# is missing), then configures and builds into build/. Safe to run again. Warnings are errors
-# when CI is set.
+# is missing), then configures and builds into build/ (--packages-only: stops before the build).
+# Safe to run again. Warnings are errors when CI is set.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -31,6 +31,8 @@ for lib in libblas.so.3 liblapack.so.3; do
     ${sudo:-} update-alternatives --set "$lib-$arch" "$want" >/dev/null
   fi
 done
+
+[ "${1:-}" = --packages-only ] && exit 0
 
 werror=OFF
 [ -n "${CI:-}" ] && werror=ON

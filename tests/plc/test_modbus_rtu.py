@@ -145,10 +145,13 @@ class Rtu(unittest.TestCase):
             reply = line.read(7)
             self.assertEqual(reply[:5], bytes([1, 3, 2, 0, 1]))
             self.assertEqual(reply[5:], crc16(reply[:5]))
-            # Another slave's request right before ours: ours is still answered.
+            # Another slave's request right before ours: ours is still answered. A pty has no line
+            # timing: the server sees the gap between the two only if it reads the first before the
+            # second arrives, so the pause is long against a loaded machine's scheduling (10 ms
+            # failed at load 8), not against the 1.75 ms frame gap.
             other = bytes([9, 3, 0, 13, 0, 1])
             line.write(other + crc16(other))
-            time.sleep(0.01)
+            time.sleep(0.3)
             line.write(frame + crc16(frame))
             self.assertEqual(line.read(7)[:5], bytes([1, 3, 2, 0, 1]))
             c.close()
