@@ -7,7 +7,7 @@
 
 # boot_root_image DEB, with $boot_cache locked by the caller.
 boot_root_image() {
-  local deb=$1 depends packages sources codename f recipe image_key t tmp r size_mb
+  local deb=$1 depends packages sources codename f recipe image_files image_key t tmp r size_mb
   # The package's runtime dependencies, installed in the image once so that a run only needs
   # `dpkg -i`: each of Depends' items by its first alternative, versions left to dpkg's check.
   depends=$(dpkg-deb -f "$deb" Depends)
@@ -35,7 +35,8 @@ boot_root_image() {
   # and the guest's modules.
   recipe=$(mktemp)
   { echo "$packages"; cat "$sources"; basename "$mdir"; } > "$recipe"
-  image_key=$(hash_of "$recipe" "${BASH_SOURCE[0]}" $(find "$here/image" -type f | sort) $(hil_host_module_files))
+  mapfile -t image_files < <(find "$here/image" -type f | sort)  # one word each: the checkout's path may hold spaces
+  image_key=$(hash_of "$recipe" "${BASH_SOURCE[0]}" "${image_files[@]}" $(hil_host_module_files))
   image=$boot_cache/root-$image_key.img
   if [ ! -f "$image" ]; then
     t=$(now)

@@ -28,7 +28,8 @@ class UnitTest(unittest.TestCase):
     def test_verify_is_clean(self):
         with tempfile.TemporaryDirectory() as d:
             unit = Path(d) / "dfgap-edge.service"
-            unit.write_text(UNIT.read_text().replace("/usr/bin/dfgap-edge", EDGE))
+            # Quoted: systemd splits ExecStart at spaces, and a checkout's path may hold one.
+            unit.write_text(UNIT.read_text().replace("/usr/bin/dfgap-edge", f'"{EDGE}"'))
             r = subprocess.run(["systemd-analyze", "verify", "--man=no", unit], capture_output=True, text=True,
                                timeout=120)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
