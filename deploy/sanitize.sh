@@ -21,8 +21,9 @@ if command -v ccache >/dev/null; then
   export CCACHE_BASEDIR=$root
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
+# Warnings are the release build's to enforce: with the sanitizers GCC 12 warns falsely inside
+# libstdc++ (std::regex, std::function: maybe-uninitialized).
 werror=OFF
-[ -n "${CI:-}" ] && werror=ON
 layers='^(common|dataset|eval|model|hal|quantize|app|tests)$'
 
 configure() {  # DIR FLAGS
