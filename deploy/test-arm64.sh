@@ -25,9 +25,14 @@ t=$(now)
 # The build sees the sysroot as build-arm64/sysroot: one path inside the checkout whatever the
 # sysroot's cache key, so ccache (paths relative to the checkout) hits across clones and across
 # sysroots whose headers did not change (its direct mode checks every header's contents).
+# pkg-config's include and library flags are split at spaces, so a checkout whose path has one
+# uses the cached sysroot's own path (ccache then hits only while the sysroot's key is the same).
 mkdir -p build-arm64
 ln -sfn "$sysroot" build-arm64/sysroot
-cmake -S . -B build-arm64 -G Ninja --toolchain deploy/aarch64-linux-gnu.cmake -DDFGAP_SYSROOT="$root/build-arm64/sysroot" \
+build_sysroot=$root/build-arm64/sysroot
+case "$root" in *[[:space:]]*) build_sysroot=$sysroot ;; esac
+case "$build_sysroot" in *[[:space:]]*) echo "test-arm64: the sysroot's path has a space: $build_sysroot (set DFGAP_SYSROOT_CACHE)" >&2; exit 1 ;; esac
+cmake -S . -B build-arm64 -G Ninja --toolchain deploy/aarch64-linux-gnu.cmake -DDFGAP_SYSROOT="$build_sysroot" \
   -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR="$werror" "${launcher[@]}" --log-level=WARNING
 # The programs that ship, and the test binaries of the layers tested here (tests-<layer>).
 cmake --build build-arm64 -j"$(nproc)" --target dfgap-edge dfgap-plc-demo dfgap-camera dfgap-model-info \
