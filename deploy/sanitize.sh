@@ -18,7 +18,9 @@ since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.0f", b - a }'; }
 
 launcher=()
 if command -v ccache >/dev/null; then
-  export CCACHE_BASEDIR=$root
+  # Relative paths in the hashes, and (these builds have -g) not the build's directory either,
+  # so a clean clone anywhere on the machine hits the cache; gdb then shows the first clone's paths.
+  export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
 # Warnings are the release build's to enforce: with the sanitizers GCC 12 warns falsely inside
