@@ -39,8 +39,13 @@ configure build-asan '-fsanitize=address,undefined -fno-omit-frame-pointer -fno-
 cmake --build build-asan -j"$(nproc)"
 echo "sanitize: asan build $(since "$t") s"
 t=$(now)
+# Left out, each a whole network on the plain reference kernels that takes 35-150 s under ASan
+# (measured: README.md): the same graph builders run in their XNNPACK twins here, and the
+# reference kernels under ASan in engine_ops_reference_test; Int8Model.SameInputsSameBytes runs
+# the calibration twice to compare bytes, which the release suite checks.
+asan_excluded='^(GraphSegmentation\.|GraphDetection\.|Int8Graph\.CloseToFloatOnReferenceKernels$|Int8Model\.SameInputsSameBytes$)'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan -j2 -L "$layers" --output-on-failure
+  ctest --test-dir build-asan -j2 -L "$layers" -E "$asan_excluded" --output-on-failure
 echo "sanitize: asan tests $(since "$t") s"
 
 t=$(now)
@@ -51,7 +56,7 @@ echo "sanitize: tsan build $(since "$t") s"
 t=$(now)
 # XNNPACK's pool is pthreadpool, uninstrumented: its hand-offs are invisible to TSan. The loop's
 # threads are ours; the model runs on one thread here (the configs' xnnpack threads = 1).
-TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/deploy/tsan.supp" \
   ctest --test-dir build-tsan -j2 --output-on-failure \
-  -R '^(LatestSlot\.|SlotPipeline\.|ServiceHealth\.|edge_|plc_modbus_)'
+  -R '^(LatestSlot\..*|SlotPipeline\..*|ServiceHealth\..*|edge_end_to_end|plc_modbus_tcp|plc_modbus_rtu)$'
 echo "sanitize: tsan tests $(since "$t") s"
