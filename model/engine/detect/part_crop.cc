@@ -12,7 +12,7 @@ constexpr float kMean[3] = {0.485f, 0.456f, 0.406f};
 constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
 }  // namespace
 
-bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* box) {
+bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* box, double min_side) {
   int x0 = w, x1 = -1, y0 = h, y1 = -1;
   for (int y = 0; y < h; ++y) {
     const uint8_t* row = mask + static_cast<size_t>(y) * static_cast<size_t>(w);
@@ -25,7 +25,7 @@ bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* b
     }
   }
   if (x1 < 0) return false;
-  const double side = std::max(crop_context * std::max(x1 - x0 + 1, y1 - y0 + 1), kMinCropSide);
+  const double side = std::max(crop_context * std::max(x1 - x0 + 1, y1 - y0 + 1), min_side);
   *box = CropBox{(x0 + x1) / 2.0, (y0 + y1) / 2.0, side};
   return true;
 }

@@ -9,12 +9,13 @@
 
 namespace dfgap::engine::detect {
 
-// crop.MIN_SIDE: the smallest crop side in pixels.
+// crop.MIN_SIDE: the smallest crop side in pixels of model files without pose.min_crop_side.
 inline constexpr double kMinCropSide = 8.0;
 
 // mask_box: the square crop around the nonzero pixels of an h x w mask; false when the mask is
 // empty (crop.py raises).
-bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* box);
+bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* box,
+              double min_side = kMinCropSide);
 
 // crop_part's steps 3-6: rgb (h, w, 3) uint8 and mask (h, w) uint8, 0 outside and 255 inside
 // (paste_mask's kMaskInside), to the network input (size, size, 3) NHWC float32, ImageNet-

@@ -39,6 +39,19 @@ TEST(DetectPartCrop, MatchesCropPy) {
   }
 }
 
+// pose.min_crop_side, as crop.mask_box(mask, context, min_side): a small part keeps its context.
+TEST(DetectPartCrop, MinimumSideWidensTheCropOfASmallPart) {
+  std::vector<uint8_t> mask(100 * 100, 0);
+  for (int y = 50; y < 54; ++y)
+    for (int x = 50; x < 54; ++x) mask[static_cast<size_t>(y * 100 + x)] = kMaskInside;
+  CropBox box;
+  ASSERT_TRUE(mask_box(mask.data(), 100, 100, 1.3, &box));
+  EXPECT_DOUBLE_EQ(box.side, kMinCropSide);
+  ASSERT_TRUE(mask_box(mask.data(), 100, 100, 1.3, &box, 40.0));
+  EXPECT_DOUBLE_EQ(box.side, 40.0);
+  EXPECT_DOUBLE_EQ(box.u, 51.5);
+}
+
 TEST(DetectPartCrop, EmptyMaskHasNoBox) {
   const std::vector<uint8_t> mask(8 * 8, 0);
   CropBox box;

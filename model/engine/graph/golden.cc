@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "model/engine/test_scripts.h"
 
@@ -20,9 +21,17 @@ Result<Tensor> nchw_for(const ModelFile& golden, const std::string& name, const 
 
 }  // namespace
 
-std::string golden_path() { return DFGAP_GRAPH_GOLDEN_FILE; }
+// DFGAP_CANDIDATE_MODEL / DFGAP_CANDIDATE_GOLDEN: deploy/check-model.sh runs the parity tests on
+// a model before it replaces the shipped one.
+std::string golden_path() {
+  const char* env = std::getenv("DFGAP_CANDIDATE_GOLDEN");
+  return env && *env ? env : DFGAP_GRAPH_GOLDEN_FILE;
+}
 
-std::string weights_path() { return test_scripts::source_dir() + "/model/weights/dfgap-edge.dfgap"; }
+std::string weights_path() {
+  const char* env = std::getenv("DFGAP_CANDIDATE_MODEL");
+  return env && *env ? env : test_scripts::source_dir() + "/model/weights/dfgap-edge.dfgap";
+}
 
 Status load_nhwc(const ModelFile& golden, const std::string& name, const Tensor& into) {
   Result<Tensor> t = nchw_for(golden, name, into);

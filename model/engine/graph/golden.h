@@ -11,7 +11,7 @@ namespace dfgap::engine::graph::testing {
 
 // The golden file the ctest fixture GraphGolden writes into the build tree.
 std::string golden_path();
-std::string weights_path();  // the shipped model, model/weights/dfgap-edge.dfgap
+std::string weights_path();  // the shipped model, model/weights/dfgap-edge.dfgap, or the candidate
 
 struct Parity {
   double max_abs_diff = 0;  // max |got - want|

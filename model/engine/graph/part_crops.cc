@@ -10,15 +10,17 @@ namespace dfgap::engine::graph {
 Result<PartCrops> add_part_crops(GraphBuilder& b, const nlohmann::json& pose, const CameraIntrinsics& camera,
                                  const PartCropInputs& in) {
   int size = 0;
-  double context = 0, gain = 0;
+  double context = 0, gain = 0, min_side = detect::kMinCropSide;
   try {
     size = pose.at("crop_size").get<int>();
     context = pose.at("crop_context").get<double>();
     gain = pose.at("outside_mask_gain").get<double>();
+    if (pose.contains("min_crop_side")) min_side = pose.at("min_crop_side").get<double>();
   } catch (const nlohmann::json::exception& e) {
     return Error{std::string("pose config: ") + e.what()};
   }
-  if (size < 1 || !(context > 0)) return Error{"pose config: crop_size and crop_context must be positive"};
+  if (size < 1 || !(context > 0) || !(min_side > 0))
+    return Error{"pose config: crop_size, crop_context and min_crop_side must be positive"};
   const int h = camera.height, w = camera.width;
   if (h < 1 || w < 1 || !(camera.fx > 0) || !(camera.fy > 0)) return Error{"part crops: camera size and focal lengths must be positive"};
   const Shape ms = b.shape(in.masks);
@@ -48,7 +50,7 @@ Result<PartCrops> add_part_crops(GraphBuilder& b, const nlohmann::json& pose, co
            for (int32_t m = 0; m < n; ++m) {
              const uint8_t* mask = at(in.masks).as<const uint8_t>() + int64_t{m} * h * w;
              detect::CropBox box;
-             if (!detect::mask_box(mask, h, w, context, &box)) continue;
+             if (!detect::mask_box(mask, h, w, context, &box, min_side)) continue;
              detect::crop_part(rgb, mask, h, w, box, size, gain, at(scratch).as<uint8_t>(),
                                at(o.crops).as<float>() + int64_t{made} * size * size * 3);
              const std::array<float, 4> g = detect::crop_geometry(box, cam.fx, cam.fy, cam.cx, cam.cy);

@@ -34,7 +34,7 @@ struct PartCrops {
   TensorId count;     // [1] int32 crops made (masks that were not empty): PoseInputs::count
 };
 
-// pose: the config's "pose" object (crop_size, crop_context, outside_mask_gain). The step
+// pose: the config's "pose" object (crop_size, crop_context, outside_mask_gain, optional min_crop_side). The step
 // refuses a count outside 0..P (the only frame input it cannot make sense of).
 Result<PartCrops> add_part_crops(GraphBuilder& b, const nlohmann::json& pose, const CameraIntrinsics& camera,
                                  const PartCropInputs& in);

@@ -1,7 +1,9 @@
 #include "model/engine/graph/pose.h"
 
+#include <array>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "model/engine/detect/crop_geometry.h"
 #include "model/engine/detect/gram_schmidt.h"
@@ -21,9 +23,14 @@ float* out32(std::span<const Tensor> v, TensorId id) { return at(v, id).as<float
 
 constexpr float kDepthBound = 3.0f;  // pose_net.DEPTH_BOUND: dz = 3 tanh(raw / 3)
 
+constexpr int kClasses = 9;
+
 struct Config {
   int keypoints = 0, geom_dim = 0, n_rbf = 0;
   float reference_depth = 0, rbf_sigma = 0;
+  // pose.side_classes: whose rotation the side head may turn 180 deg about z (pose_net.py)
+  std::array<bool, kClasses> side{};
+  bool any_side = false;
 };
 
 Result<Config> read_config(const nlohmann::json& pose) {
@@ -37,6 +44,15 @@ Result<Config> read_config(const nlohmann::json& pose) {
     c.n_rbf = pose.at("n_rbf").get<int>();
     c.reference_depth = pose.at("reference_depth").get<float>();
     c.rbf_sigma = pose.at("rbf_sigma").get<float>();
+    if (pose.contains("side_classes")) {
+      for (const nlohmann::json& k : pose.at("side_classes")) {
+        const int cls = k.get<int>();
+        if (cls < 0 || cls >= kClasses)
+          return Error{"pose config: side_classes holds " + std::to_string(cls) + ", not a class 0..8"};
+        c.side[static_cast<size_t>(cls)] = true;
+        c.any_side = true;
+      }
+    }
   } catch (const nlohmann::json::exception& e) {
     return Error{std::string("pose config: ") + e.what()};
   }
@@ -278,18 +294,37 @@ Result<PoseOutputs> add_pose(Layers& layers, const nlohmann::json& pose, int max
   if (!(b.shape(*ax) == Shape{P, 3}) || !(b.shape(*ay) == Shape{P, 3}) || !(b.shape(*tr) == Shape{P, 3}) ||
       !(b.shape(*unc) == Shape{P, 2}))
     return Error{"pose branches: expected 3, 3, 3 and 2 outputs"};
+  TensorId side_logit = in.classes;  // read only with side classes
+  if (c->any_side) {
+    Result<TensorId> s = mlp(l, "pose.side_head", *feat);
+    if (!s) return s.error();
+    if (!(b.shape(*s) == Shape{P, 1})) return Error{"pose.side_head: expected 1 output"};
+    side_logit = *s;
+  }
 
   out.rotation = b.tensor("pose.R", Shape{P, 3, 3});
   out.translation = b.tensor("pose.t", Shape{P, 3});
   out.log_var_rot = b.tensor("pose.log_var_rot", Shape{P});
   out.log_var_t = b.tensor("pose.log_var_t", Shape{P});
   {
-    const TensorId x = *ax, y = *ay, t = *tr, u = *unc, geo = in.geometry;
+    const TensorId x = *ax, y = *ay, t = *tr, u = *unc, geo = in.geometry, cls = in.classes, side = side_logit;
     const TensorId rot = out.rotation, trans = out.translation, lvr = out.log_var_rot, lvt = out.log_var_t;
     const float ref = c->reference_depth;
-    l.step("pose.pose", {x, y, t, u, geo}, {rot, trans, lvr, lvt}, nullptr, [=](std::span<const Tensor> v, int parts) {
+    const std::array<bool, kClasses> side_classes = c->side;
+    const bool any_side = c->any_side;
+    std::vector<TensorId> reads = {x, y, t, u, geo, cls};
+    if (any_side) reads.push_back(side);
+    l.step("pose.pose", reads, {rot, trans, lvr, lvt}, nullptr,
+           [=](std::span<const Tensor> v, int parts) {
       for (int p = 0; p < parts; ++p) {
-        detect::gram_schmidt(f32(v, x) + 3 * p, f32(v, y) + 3 * p, out32(v, rot) + 9 * p);
+        float* r = out32(v, rot) + 9 * p;
+        detect::gram_schmidt(f32(v, x) + 3 * p, f32(v, y) + 3 * p, r);
+        const int32_t k = at(v, cls).as<const int32_t>()[p];  // checked to be 0..8 by pose.inputs
+        if (any_side && k >= 0 && k < kClasses && side_classes[static_cast<size_t>(k)] && f32(v, side)[p] > 0.0f)
+          for (int row = 0; row < 3; ++row) {  // R Rz(pi): the x and y columns turned
+            r[3 * row] = -r[3 * row];
+            r[3 * row + 1] = -r[3 * row + 1];
+          }
         const float* g = f32(v, geo) + 4 * p;
         const std::array<float, 3> tp = detect::lift_translation(f32(v, t) + 3 * p, {g[0], g[1], g[2], g[3]}, ref);
         for (int i = 0; i < 3; ++i) out32(v, trans)[3 * p + i] = tp[static_cast<size_t>(i)];

@@ -36,7 +36,8 @@ struct PoseOutputs {
   TensorId log_var_t;    // [P] log-variance of the translation error, metres^2
 };
 
-// pose: the config's "pose" object; only the paper's full model (keypoints, depth, encoding
+// pose: the config's "pose" object (with optional side_classes: the side head of pose_net.py turns
+// those classes' rotation 180 deg about z); only the paper's full model (keypoints, depth, encoding
 // "sh", class_input) is supported. Weights "pose.*". The first step refuses a count outside
 // [0, P] or a live part's class outside the class embedding; later steps cannot fail.
 Result<PoseOutputs> add_pose(Layers& l, const nlohmann::json& pose, int max_parts, const PoseInputs& in);

@@ -10,7 +10,9 @@
 namespace dfgap::engine::graph {
 namespace {
 
-constexpr float kAspectRatios[] = {0.5f, 1.0f, 2.0f};  // seg_net.py's AnchorGenerator
+// seg_net.py's AnchorGenerator default, for model files that predate seg.anchor_ratios.
+constexpr float kDefaultAspectRatios[] = {0.5f, 1.0f, 2.0f};
+constexpr size_t kMaxAspectRatios = 8;
 constexpr double kRpnNmsThreshold = 0.7;               // seg_net.py's nms_thresh
 constexpr size_t kMaxLevels = 8;
 
@@ -38,6 +40,18 @@ Result<RpnOutputs> add_rpn(Layers& l, const nlohmann::json& seg, std::span<const
   const nlohmann::json& sizes = seg.contains("anchor_sizes") ? seg["anchor_sizes"] : nlohmann::json();
   if (!sizes.is_array() || sizes.size() != levels.size() || levels.size() > kMaxLevels)
     return Error{"config seg.anchor_sizes: needs one list per pyramid level (" + std::to_string(levels.size()) + ")"};
+  std::vector<float> ratios(std::begin(kDefaultAspectRatios), std::end(kDefaultAspectRatios));
+  if (seg.contains("anchor_ratios")) {
+    const nlohmann::json& r = seg["anchor_ratios"];
+    if (!r.is_array() || r.empty() || r.size() > kMaxAspectRatios)
+      return Error{"config seg.anchor_ratios: needs 1 to " + std::to_string(kMaxAspectRatios) + " ratios"};
+    ratios.clear();
+    for (const nlohmann::json& v : r) {
+      if (!v.is_number() || !(v.get<double>() > 0))
+        return Error{"config seg.anchor_ratios: ratios must be positive numbers"};
+      ratios.push_back(v.get<float>());
+    }
+  }
   const double scale = *size / 256.0;  // anchor_sizes are given for a 256 px input
   const std::string m = "seg.rpn.head";
   ops::Conv2dParams conv3;
@@ -61,12 +75,12 @@ Result<RpnOutputs> add_rpn(Layers& l, const nlohmann::json& seg, std::span<const
     Result<TensorId> deltas = l.conv(m + ".bbox_pred", "", *t, {});
     if (!deltas) return deltas.error();
     const Shape g = l.graph.shape(*logits);
-    const size_t a = level_sizes.size() * std::size(kAspectRatios);
+    const size_t a = level_sizes.size() * ratios.size();
     if (static_cast<size_t>(g[3]) != a || static_cast<size_t>(l.graph.shape(*deltas)[3]) != 4 * a)
       return Error{m + ": " + std::to_string(a) + " anchors per location need as many logits and 4 x as many deltas"};
     const int gh = static_cast<int>(g[1]), gw = static_cast<int>(g[2]);
     std::array<detect::Box, 64> cell;
-    if (detect::cell_anchors(level_sizes, kAspectRatios, std::span(cell).first(a)) != static_cast<int>(a))
+    if (detect::cell_anchors(level_sizes, ratios, std::span(cell).first(a)) != static_cast<int>(a))
       return Error{m + ": cell anchors"};
     const size_t n = static_cast<size_t>(gh) * static_cast<size_t>(gw) * a;
     // Constant for the model's life: laid out once in the graph's own storage.

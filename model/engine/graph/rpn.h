@@ -19,7 +19,8 @@ struct RpnOutputs {
 };
 
 // levels: P2..P5 in order. seg: the config's "seg" object (image_size, anchor_sizes given for a
-// 256 px input, rpn_pre_nms_test, rpn_post_nms_test). Weights "seg.rpn.head.*".
+// 256 px input, optional anchor_ratios (height / width), rpn_pre_nms_test, rpn_post_nms_test).
+// Weights "seg.rpn.head.*".
 Result<RpnOutputs> add_rpn(Layers& l, const nlohmann::json& seg, std::span<const TensorId> levels);
 
 }  // namespace dfgap::engine::graph

@@ -23,6 +23,8 @@ SEG_PAPER = {
     "fused_channels": 32,  # conv over F_global ++ F_prob
     "fpn_channels": 64,  # the Mask R-CNN pyramid (strides 4, 8, 16, 32)
     "anchor_sizes": [[16, 24], [32, 48], [64, 96], [128, 192]],  # pixels at image_size 256
+    "anchor_ratios": [0.5, 1.0, 2.0],  # height / width of the anchors at every level
+    "train_crop": 0,  # training on random square crops of this side of the resized view; 0: whole view
     "rpn_pre_nms_train": 1000, "rpn_post_nms_train": 500,
     "rpn_pre_nms_test": 500, "rpn_post_nms_test": 200,
     "box_batch_per_image": 128,
@@ -36,6 +38,7 @@ SEG_PAPER = {
 POSE_PAPER = {
     "crop_size": 224,  # ViT input; crops are square boxes around the part, expanded
     "crop_context": 1.3,  # the crop side / the part box's larger side
+    "min_crop_side": 8.0,  # pixels of the view: the smallest crop, so that small parts keep context
     "outside_mask_gain": 0.3,  # pixels outside the part mask are dimmed, not removed
     "patch": 14,
     "vit_dim": 384, "vit_depth": 12, "vit_heads": 6, "vit_mlp_ratio": 4.0,  # ViT-S/14
@@ -60,6 +63,11 @@ POSE_PAPER = {
     "loss_rot": 1.0, "loss_trans": 1.0, "loss_kp_grad": 0.1, "loss_kp_spread": 1.0, "kp_delta": 0.15,
     "loss_geometry": 0.1, "loss_smooth": 0.1, "loss_edge": 0.1, "edge_alpha": 10.0,
     "loss_uncertainty": 0.1,
+    "depth_target": "self",  # "self": eqs 10-14 only (the paper); "gt": also the rendered depth at the keypoints
+    "loss_depth_gt": 1.0,
+    "side_classes": [],  # classes whose hinge side is learned as a choice (pose_net.py); gripper: hinge_door
+    "loss_side": 0.2,
+    "window_oversample": 0.0,  # > 0: cache windows of large parts at this x the crop's scale (pose_data)
 }
 
 TRAIN_PAPER = {
@@ -71,6 +79,9 @@ TRAIN_PAPER = {
     "log_every": 10,
     "threads": 2,
     "workers": 1,  # data-loading processes (decoding PNG/npz overlaps the step)
+    "autocast": "off",  # "bf16": the forward under bfloat16 autocast (autocast.py); "off": float32
+    "balance": "none",  # "class": class-balanced sampling (balance.py); "none": every sample alike
+    "balance_power": 1.0,  # the exponent p of balance.py
 }
 
 PRESETS: Dict[str, Dict[str, Dict[str, Any]]] = {
@@ -81,6 +92,21 @@ PRESETS: Dict[str, Dict[str, Dict[str, Any]]] = {
                  "branch_hidden": 192, "enc_proj": 96},  # 3.4 M parameters
         "train": {**TRAIN_PAPER, "batch": 4, "iterations": 8000},
     },
+}
+# The product's model: the edge sizes with the fixes for the gripper benchmark (640x480 views of
+# life-size objects at 0.3-1.5 m). Each fix is a switch that the ablations turn back off:
+# seg.image_size 320 + train_crop (buttons are ~12 px at 640: ~6 px at 320, 5 at 256), small and
+# thin anchors (line handles ~27x4 px), class-balanced sampling, a 40 px minimum crop (context
+# for small parts), depth supervised by the rendered depth, the reference depth and the distance
+# encoding at arm's length.
+PRESETS["gripper"] = {
+    "seg": {**PRESETS["edge"]["seg"], "image_size": 320, "train_crop": 256,
+            "anchor_sizes": [[6, 12], [20, 32], [48, 72], [112, 176]],
+            "anchor_ratios": [0.25, 0.5, 1.0, 2.0, 4.0]},
+    "pose": {**PRESETS["edge"]["pose"], "min_crop_side": 40.0, "reference_depth": 0.8,
+             "rbf_range": [0.0, 2.5], "rbf_sigma": 0.2, "depth_target": "gt", "window_oversample": 1.0,
+             "side_classes": [3]},
+    "train": {**PRESETS["edge"]["train"], "balance": "class", "balance_power": 0.5, "iterations": 20000},
 }
 
 

@@ -71,13 +71,13 @@ class CropBox:
                         np.float32)
 
 
-def mask_box(mask: np.ndarray, crop_context: float) -> CropBox:
+def mask_box(mask: np.ndarray, crop_context: float, min_side: float = MIN_SIDE) -> CropBox:
     """Steps 1-2: the square crop of a non-empty HxW bool mask."""
     ys, xs = np.nonzero(mask)
     if xs.size == 0:
         raise ValueError("empty part mask: no crop")
     x0, x1, y0, y1 = int(xs.min()), int(xs.max()), int(ys.min()), int(ys.max())
-    side = max(float(crop_context) * max(x1 - x0 + 1, y1 - y0 + 1), MIN_SIDE)
+    side = max(float(crop_context) * max(x1 - x0 + 1, y1 - y0 + 1), float(min_side))
     return CropBox(u=(x0 + x1) / 2.0, v=(y0 + y1) / 2.0, side=side)
 
 

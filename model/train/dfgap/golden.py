@@ -42,7 +42,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 import torch
 
-from .crop import crop_part, mask_box
+from .crop import MIN_SIDE, crop_part, mask_box
 from .model_file import ModelFileError, file_sha256, write_model
 from .seg_data import dd, resize_view
 from .seg_net import LEVELS, paste_masks
@@ -129,7 +129,7 @@ def _part_masks(view, det: Dict[str, torch.Tensor], size: int, limit: int) -> Tu
 def _crops(view, masks: List[np.ndarray], pose_cfg: Dict) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     crops, geoms, boxes = [], [], []
     for m in masks:
-        box = mask_box(m, pose_cfg["crop_context"])
+        box = mask_box(m, pose_cfg["crop_context"], pose_cfg.get("min_crop_side", MIN_SIDE))
         crops.append(crop_part(view.rgb, m, box, pose_cfg["crop_size"], pose_cfg["outside_mask_gain"])[0])
         geoms.append(box.geometry(np.asarray(view.meta.K, np.float64)))
         boxes.append([box.u, box.v, box.side])

@@ -45,14 +45,14 @@ import torch
 from torch.utils.data import Dataset
 
 from . import config as config_mod
-from .crop import CropBox, crop_part, mask_box, translation_targets
+from .crop import MIN_SIDE, CropBox, crop_part, mask_box, translation_targets, warp_matrix
 from .pose_losses import gradient_map
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "..", "dataset", "python"))
 import dfgap_dataset as dd  # noqa: E402
 
 CACHE_NAME = "pose_windows.npz"
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 _KERNEL = np.ones((3, 3), np.uint8)
 
 
@@ -65,7 +65,7 @@ class PartWindows:
     """Every usable part of a split: its window (RGB and own mask, uint8, packed into one flat
     buffer), the window's origin in the image, the crop box, K, class and camera-frame pose."""
 
-    FIELDS = ("offset", "shape", "origin", "box", "K", "R", "t", "cls", "view", "pixels")
+    FIELDS = ("offset", "shape", "origin", "scale", "box", "K", "R", "t", "cls", "view", "pixels", "depth_data")
 
     def __init__(self, arrays: Dict[str, np.ndarray], names: List[str], params: np.ndarray):
         self.a = arrays
@@ -77,8 +77,9 @@ class PartWindows:
 
     @staticmethod
     def params_for(cfg: Dict) -> np.ndarray:
-        return np.array([CACHE_VERSION, cfg["crop_context"], cfg["min_pixels"], cfg["aug_shift"], cfg["aug_scale"]],
-                        np.float64)
+        return np.array([CACHE_VERSION, cfg["crop_context"], cfg["min_pixels"], cfg["aug_shift"], cfg["aug_scale"],
+                         cfg.get("min_crop_side", MIN_SIDE), cfg.get("window_oversample", 0.0),
+                         float(cfg.get("depth_target", "self") == "gt"), cfg["crop_size"]], np.float64)
 
     @classmethod
     def build(cls, split_dir: str, cfg: Dict, progress: bool = False) -> "PartWindows":
@@ -86,25 +87,40 @@ class PartWindows:
         if not names:
             raise ValueError(f"{split_dir}: no views")
         rec = {k: [] for k in cls.FIELDS}
-        chunks, offset, t0 = [], 0, time.time()
+        chunks, depth_chunks, offset, t0 = [], [], 0, time.time()
+        with_depth = cfg.get("depth_target", "self") == "gt"
+        oversample = float(cfg.get("window_oversample", 0.0))
         for vi, name in enumerate(names):
-            v = dd.read_view(split_dir, name, depth=False)
+            v = dd.read_view(split_dir, name, depth=with_depth)
             h, w = v.instance.shape
             for part in v.parts:
                 mask = v.instance == part.instance_id
                 npx = int(mask.sum())
                 if npx < cfg["min_pixels"]:
                     continue
-                box = mask_box(mask, cfg["crop_context"])
+                box = mask_box(mask, cfg["crop_context"], cfg.get("min_crop_side", MIN_SIDE))
                 half = window_half(box.side, cfg["aug_shift"], cfg["aug_scale"])
                 x0, x1 = max(0, int(math.floor(box.u - half))), min(w, int(math.ceil(box.u + half)) + 1)
                 y0, y1 = max(0, int(math.floor(box.v - half))), min(h, int(math.ceil(box.v + half)) + 1)
                 win = np.concatenate([v.rgb[y0:y1, x0:x1], mask[y0:y1, x0:x1, None].astype(np.uint8)], axis=2)
+                dwin = v.depth[y0:y1, x0:x1] if with_depth else None
+                sx = sy = 1.0
+                if oversample > 0 and box.side > oversample * cfg["crop_size"]:
+                    # a large part's crop is a downscale anyway: keep its window at the crop's scale
+                    f = oversample * cfg["crop_size"] / box.side
+                    nw, nh = max(1, round((x1 - x0) * f)), max(1, round((y1 - y0) * f))
+                    sx, sy = nw / (x1 - x0), nh / (y1 - y0)
+                    win = cv2.resize(win, (nw, nh), interpolation=cv2.INTER_AREA)
+                    if dwin is not None:
+                        dwin = cv2.resize(dwin, (nw, nh), interpolation=cv2.INTER_NEAREST)
                 chunks.append(win.reshape(-1))
+                if dwin is not None:
+                    depth_chunks.append(dwin.astype(np.float16).reshape(-1))
                 rec["offset"].append(offset)
                 offset += win.size
-                rec["shape"].append((y1 - y0, x1 - x0))
+                rec["shape"].append(win.shape[:2])
                 rec["origin"].append((x0, y0))
+                rec["scale"].append((sx, sy))
                 rec["box"].append((box.u, box.v, box.side))
                 rec["K"].append(v.meta.K)
                 rec["R"].append(part.pose_camera.R)
@@ -117,10 +133,13 @@ class PartWindows:
                       f"{offset / 2**20:.0f} MiB, {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
         if not rec["cls"]:
             raise ValueError(f"{split_dir}: no part with at least {cfg['min_pixels']} pixels")
-        dtypes = {"offset": np.int64, "shape": np.int32, "origin": np.int32, "box": np.float64, "K": np.float64,
-                  "R": np.float64, "t": np.float64, "cls": np.int64, "view": np.int32, "pixels": np.int32}
-        arrays = {k: np.asarray(rec[k], dtypes[k]) for k in cls.FIELDS}
+        dtypes = {"offset": np.int64, "shape": np.int32, "origin": np.int32, "scale": np.float64, "box": np.float64,
+                  "K": np.float64, "R": np.float64, "t": np.float64, "cls": np.int64, "view": np.int32,
+                  "pixels": np.int32}
+        arrays = {k: np.asarray(rec[k], dtypes[k]) for k in dtypes}
         arrays["data"] = np.concatenate(chunks)
+        # depth pixel i of window j sits at offset_j / 4 + i (one depth per RGBA pixel)
+        arrays["depth_data"] = np.concatenate(depth_chunks) if depth_chunks else np.zeros(0, np.float16)
         return cls(arrays, names, cls.params_for(cfg))
 
     def save(self, path: str) -> None:
@@ -139,6 +158,20 @@ class PartWindows:
         o = self.a["offset"][i]
         win = self.a["data"][o:o + h * w * 4].reshape(h, w, 4)
         return win[:, :, :3], win[:, :, 3], tuple(float(x) for x in self.a["origin"][i])
+
+    def depth_window(self, i: int) -> np.ndarray:
+        h, w = self.a["shape"][i]
+        o = int(self.a["offset"][i]) // 4
+        return self.a["depth_data"][o:o + h * w].reshape(h, w)
+
+    def to_window(self, box: CropBox, i: int) -> CropBox:
+        """An image-space crop box in the pixels of window i (cut at its origin, maybe scaled)."""
+        x0, y0 = (float(x) for x in self.a["origin"][i])
+        sx, sy = (float(x) for x in self.a["scale"][i])
+        if sx == 1.0 and sy == 1.0:
+            return box
+        # cv2.resize maps pixel centres: x' = (x + 0.5) s - 0.5; the crop stays square
+        return CropBox((box.u - x0 + 0.5) * sx - 0.5, (box.v - y0 + 0.5) * sy - 0.5, box.side * sx)
 
 
 def load_windows(split_dir: str, cfg: Dict, progress: bool = True) -> PartWindows:
@@ -193,10 +226,20 @@ class PosePartDataset(Dataset):
                     mask = cv2.dilate(mask, _KERNEL)
         box = CropBox(u, v, side)
         K = a["K"][i]
-        crop, value = crop_part(rgb, mask, box, self.size, cfg["outside_mask_gain"], origin, colour)
+        wbox = self.windows.to_window(box, i)
+        scaled = wbox is not box
+        crop, value = crop_part(rgb, mask, wbox, self.size, cfg["outside_mask_gain"],
+                                (0.0, 0.0) if scaled else origin, colour)
         geometry = box.geometry(K)
         target = translation_targets(a["t"][i], geometry.astype(np.float64), self.reference_depth)
-        return {
+        extra = {}
+        if cfg.get("depth_target", "self") == "gt":
+            M = warp_matrix(wbox, self.size, (0.0, 0.0) if scaled else origin)
+            d = cv2.warpAffine(self.windows.depth_window(i).astype(np.float32), M, (self.size, self.size),
+                               flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_CONSTANT,
+                               borderValue=0)
+            extra["depth"] = torch.from_numpy(d)[None]
+        return {**extra,
             "crop": torch.from_numpy(crop),
             "geometry": torch.from_numpy(geometry),
             "K": torch.from_numpy(K.astype(np.float32)),

@@ -32,6 +32,8 @@ variance sigma^2 = exp(s); NLL = 1/2 (e^2 exp(-s) + s), minimised at s = log e^2
 estimates the RMS error. e is detached: the head rates the pose, it does not change it.
 """
 
+from typing import Dict
+
 import cv2
 import numpy as np
 import torch
@@ -86,6 +88,23 @@ def edge_aware_depth_loss(depth: torch.Tensor, keypoints: torch.Tensor, gradient
     return (omega * g.abs().sum(-1)).mean()
 
 
+def depth_target_loss(depth: torch.Tensor, keypoints: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """pose.depth_target "gt": smooth-L1 on log(z / z_gt) at the keypoints that fall on geometry,
+    z_gt read from the crop's ground-truth depth (B, 1, S, S; 0 where no surface) at the nearest
+    pixel, since a bilinear read would blend surface and void. A training-only target: inference
+    stays depth-free; it removes the constant-depth minimum that eqs 10-14 leave."""
+    b, n = keypoints.shape[:2]
+    s = target.shape[-1]
+    ij = (keypoints * s).long().clamp(0, s - 1)
+    flat = target.reshape(b, -1)
+    z_gt = torch.gather(flat, 1, ij[..., 1] * s + ij[..., 0])
+    valid = z_gt > 0
+    if not bool(valid.any()):
+        return depth.sum() * 0.0
+    err = torch.log(depth[valid]) - torch.log(z_gt[valid])
+    return F.smooth_l1_loss(err, torch.zeros_like(err), beta=0.05)
+
+
 def symmetric_rotation_loss(R_pred: torch.Tensor, R_gt: torch.Tensor, cls: torch.Tensor) -> torch.Tensor:
     """(B, 3, 3), (B, 3, 3), (B,) long -> scalar: mean over the batch of the minimum over the
     class's symmetry set of the squared distance of the x and y columns."""
@@ -93,6 +112,30 @@ def symmetric_rotation_loss(R_pred: torch.Tensor, R_gt: torch.Tensor, cls: torch
     target = torch.matmul(R_gt[:, None], sets)
     diff = R_pred[:, None, :, :2] - target[..., :2]
     return (diff * diff).sum(dim=(-2, -1)).min(dim=1).values.mean()
+
+
+def side_resolved_rotation_loss(R_pred: torch.Tensor, R_gt: torch.Tensor, cls: torch.Tensor,
+                                logit: torch.Tensor, side_classes) -> Dict[str, torch.Tensor]:
+    """pose.side_classes: for those classes the rotation loss is the smaller of the losses to the
+    truth and to the truth turned 180 deg about z, and the side logit learns which one the
+    prediction matched (BCE, target detached): positive = take R Rz(pi)."""
+    sets = padded_sets(R_gt.dtype).to(R_gt.device)[cls]
+    turned_gt = torch.cat([-R_gt[..., :2], R_gt[..., 2:]], dim=-1)
+
+    def per_sample(target_R):
+        target = torch.matmul(target_R[:, None], sets)
+        diff = R_pred[:, None, :, :2] - target[..., :2]
+        return (diff * diff).sum(dim=(-2, -1)).min(dim=1).values
+
+    plain, turned = per_sample(R_gt), per_sample(turned_gt)
+    sided = torch.isin(cls, torch.tensor(list(side_classes), device=cls.device))
+    rot = torch.where(sided, torch.minimum(plain, turned), plain).mean()
+    if bool(sided.any()):
+        want = (turned < plain).to(logit.dtype).detach()
+        side = F.binary_cross_entropy_with_logits(logit[sided], want[sided])
+    else:
+        side = logit.sum() * 0.0
+    return {"rot": rot, "side": side}
 
 
 def translation_loss(trans_pred: torch.Tensor, trans_target: torch.Tensor, beta: float = TRANS_BETA) -> torch.Tensor:

@@ -111,6 +111,11 @@ class PoseNet(nn.Module):
         self.t_branch = mlp(feat, hid, 3)
         nn.init.zeros_(self.t_branch[-1].weight)
         nn.init.zeros_(self.t_branch[-1].bias)
+        # pose.side_classes: which side a door's hinge is on is a 180 deg turn about z that an
+        # L2 loss averages into in-between answers; the rotation branches learn the pose up to
+        # that turn and this logit says whether to take the turned one
+        self.side_classes = [int(c) for c in cfg.get("side_classes", [])]
+        self.side_head = mlp(feat, hid, 1) if self.side_classes else None
         uh = int(cfg["uncertainty_hidden"])
         self.uncertainty = nn.Sequential(nn.Linear(feat, uh), GELU(), nn.Linear(uh, 2))
         with torch.no_grad():  # start near typical errors: 0.3 rad, 0.1 m
@@ -158,8 +163,20 @@ class PoseNet(nn.Module):
         x_axis, y_axis = self.x_branch(feat), self.y_branch(feat)
         trans = self.t_branch(feat)
         log_var = self.uncertainty(feat.detach())
+        R_raw = gram_schmidt(x_axis, y_axis)
+        side = {}
+        R = R_raw
+        if self.side_head is not None:
+            logit = self.side_head(feat).squeeze(-1)
+            if classes is None:
+                raise ValueError("pose.side_classes needs the part classes")
+            turn = (logit > 0) & torch.isin(classes, torch.tensor(self.side_classes, device=classes.device))
+            sign = torch.where(turn, -1.0, 1.0).to(R_raw.dtype)
+            R = torch.cat([R_raw[..., :2] * sign[:, None, None], R_raw[..., 2:]], dim=-1)  # R Rz(pi) where turned
+            side = {"side_logit": logit}
         return {
-            "R": gram_schmidt(x_axis, y_axis), "x_axis": x_axis, "y_axis": y_axis,
+            **side, "R_raw": R_raw,
+            "R": R, "x_axis": x_axis, "y_axis": y_axis,
             "trans": trans, "t": lift_translation(trans, geometry, self.reference_depth),
             "keypoints": kp, "keypoint_plane": plane, "keypoint_dz": dz, "keypoint_depth": z, "points_3d": points,
             "log_var_rot": log_var[:, 0], "log_var_t": log_var[:, 1],

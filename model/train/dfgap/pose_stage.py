@@ -18,9 +18,9 @@ from typing import Dict, List
 import numpy as np
 import torch
 
-from . import losses
+from . import balance, losses
 from . import pose_losses as pl
-from .crop import crop_part, crop_to_pixels, mask_box
+from .crop import MIN_SIDE, crop_part, crop_to_pixels, mask_box
 from .pose_data import PosePartDataset, collate
 from .pose_net import PoseNet
 
@@ -31,6 +31,8 @@ class PoseStage:
     def __init__(self, cfg: Dict):
         self.cfg = cfg
         self.pose = cfg["pose"]
+        if self.pose.get("depth_target", "self") not in ("self", "gt"):
+            raise ValueError(f"pose.depth_target '{self.pose['depth_target']}': self or gt")
 
     def build_model(self) -> torch.nn.Module:
         return PoseNet(self.pose)
@@ -41,15 +43,23 @@ class PoseStage:
     def collate(self, items: List[Dict[str, torch.Tensor]]) -> Dict[str, torch.Tensor]:
         return collate(items)
 
+    def sample_classes(self, data: PosePartDataset) -> list:
+        return [[int(c)] for c in data.windows.a["cls"]]
+
+    def sample_weights(self, data: PosePartDataset, power: float):
+        return balance.part_weights(data.windows.a["cls"], power)
+
     def losses(self, model, batch) -> Dict[str, torch.Tensor]:
         c = self.pose
         dev = next(model.parameters()).device
         b = {k: v.to(dev) for k, v in batch.items()}
         out = model(b["crop"], b["geometry"], b["cls"])
-        terms = {
-            "rot": c["loss_rot"] * pl.symmetric_rotation_loss(out["R"], b["R"], b["cls"]),
-            "trans": c["loss_trans"] * pl.translation_loss(out["trans"], b["trans_target"]),
-        }
+        if "side_logit" in out:
+            r = pl.side_resolved_rotation_loss(out["R_raw"], b["R"], b["cls"], out["side_logit"], model.side_classes)
+            terms = {"rot": c["loss_rot"] * r["rot"], "side": c["loss_side"] * r["side"]}
+        else:
+            terms = {"rot": c["loss_rot"] * pl.symmetric_rotation_loss(out["R"], b["R"], b["cls"])}
+        terms["trans"] = c["loss_trans"] * pl.translation_loss(out["trans"], b["trans_target"])
         kp = out["keypoints"]
         if model.use_keypoints:
             terms["kp_grad"] = c["loss_kp_grad"] * losses.keypoint_gradient_loss(b["gradient"], kp)
@@ -59,6 +69,8 @@ class PoseStage:
             terms["geometry"] = c["loss_geometry"] * losses.geometry_loss(out["points_3d"], out["keypoint_plane"])
             terms["smooth"] = c["loss_smooth"] * losses.depth_smoothness_loss(z, kp)
             terms["edge"] = c["loss_edge"] * pl.edge_aware_depth_loss(z, kp, b["gradient"], c["edge_alpha"])
+            if c.get("depth_target", "self") == "gt":
+                terms["depth_gt"] = c["loss_depth_gt"] * pl.depth_target_loss(z, kp, b["depth"])
         e_rot, e_t = pl.pose_errors(out["R"], out["t"], b["R"], b["t"], b["cls"])
         terms["uncertainty"] = c["loss_uncertainty"] * (pl.uncertainty_nll(out["log_var_rot"], e_rot)
                                                         + pl.uncertainty_nll(out["log_var_t"], e_t))
@@ -82,7 +94,7 @@ def estimate_poses(model: PoseNet, rgb: np.ndarray, K: np.ndarray, masks: List[n
             raise ValueError(f"mask {i} is {m.shape}, the image {rgb.shape[:2]}")
         if not m.any():
             raise ValueError(f"mask {i} is empty: no part to pose")
-        box = mask_box(m, c["crop_context"])
+        box = mask_box(m, c["crop_context"], c.get("min_crop_side", MIN_SIDE))
         crops.append(crop_part(rgb, m, box, c["crop_size"], c["outside_mask_gain"])[0])
         geoms.append(box.geometry(K))
         boxes.append(box)

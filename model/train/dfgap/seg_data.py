@@ -67,14 +67,27 @@ def segmentation_targets(instance: np.ndarray, parts: List, components: int) -> 
     }
 
 
+def random_crop(img: np.ndarray, inst: np.ndarray, side: int, rng: np.random.Generator):
+    """A side x side window of the resized view at a random position: the same pixel scale as
+    the full input, so anchors and part sizes match inference, at a fraction of the cost."""
+    h, w = inst.shape
+    y = int(rng.integers(0, h - side + 1))
+    x = int(rng.integers(0, w - side + 1))
+    return img[y:y + side, x:x + side].copy(), inst[y:y + side, x:x + side].copy()
+
+
 class SegmentationDataset(Dataset):
-    def __init__(self, split_dir: str, size: int, components: int, train: bool, seed: int = 0):
+    def __init__(self, split_dir: str, size: int, components: int, train: bool, seed: int = 0,
+                 train_crop: int = 0):
         self.split_dir = split_dir
         self.names = dd.list_views(split_dir)
         if not self.names:
             raise ValueError(f"{split_dir}: no views in index.txt")
         self.size, self.components, self.train = size, components, train
         self.seed = seed
+        if train_crop and not (0 < train_crop <= size and train_crop % 32 == 0):
+            raise ValueError(f"seg.train_crop {train_crop}: 0 (off) or a multiple of 32 up to image_size {size}")
+        self.train_crop = int(train_crop)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -84,6 +97,8 @@ class SegmentationDataset(Dataset):
         img, inst = resize_view(v.rgb, v.instance, self.size)
         if self.train:
             rng = np.random.default_rng([self.seed, i, int(torch.randint(1 << 30, (1,)))])
+            if self.train_crop:
+                img, inst = random_crop(img, inst, self.train_crop, rng)
             if rng.random() < 0.5:  # part classes are mirror-invariant; poses are not used here
                 img, inst = img[:, ::-1].copy(), inst[:, ::-1].copy()
             gain = rng.uniform(0.75, 1.25, size=3) * rng.uniform(0.8, 1.2)

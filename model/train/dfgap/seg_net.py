@@ -74,7 +74,8 @@ class SegmentationNet(nn.Module):
         sizes = tuple(tuple(s) for s in cfg["anchor_sizes"])
         scale = self.image_size / 256.0  # anchor_sizes are given for a 256 px input
         sizes = tuple(tuple(int(round(x * scale)) for x in s) for s in sizes)
-        anchors = AnchorGenerator(sizes, ((0.5, 1.0, 2.0),) * len(sizes))
+        ratios = tuple(float(r) for r in cfg.get("anchor_ratios", (0.5, 1.0, 2.0)))
+        anchors = AnchorGenerator(sizes, (ratios,) * len(sizes))
         self.rpn = RegionProposalNetwork(
             anchors, RPNHead(f, anchors.num_anchors_per_location()[0]),
             fg_iou_thresh=0.7, bg_iou_thresh=0.3, batch_size_per_image=256, positive_fraction=0.5,
@@ -117,7 +118,8 @@ class SegmentationNet(nn.Module):
         image, each {boxes (N, 4) pixels, labels (N,) 1..9, scores (N,), masks (N, 1, 28, 28)
         probabilities in each box}; paste_masks() turns them into image masks."""
         s = images.shape[-1]
-        if images.shape[-2] != s or s != self.image_size:
+        # training may run on square crops of the input (seg.train_crop): same pixel scale
+        if images.shape[-2] != s or (s != self.image_size and not (self.training and s % 32 == 0)):
             raise ValueError(f"SegmentationNet expects (B, 3, {self.image_size}, {self.image_size}), got "
                              f"{tuple(images.shape)}")
         feats = self.features(images)

@@ -5,8 +5,8 @@ from typing import Dict
 
 import torch
 
-from . import losses
-from .seg_data import SegmentationDataset, collate
+from . import balance, losses
+from .seg_data import SegmentationDataset, collate, dd
 from .seg_net import SegmentationNet
 
 
@@ -46,10 +46,19 @@ class SegStage:
 
     def dataset(self, split_dir: str, train: bool):
         return SegmentationDataset(split_dir, self.seg["image_size"], self.seg["components"], train,
-                                   seed=self.cfg["train"]["seed"])
+                                   seed=self.cfg["train"]["seed"],
+                                   train_crop=int(self.seg.get("train_crop", 0)) if train else 0)
 
     def collate(self, items):
         return collate(items)
+
+    def sample_classes(self, data) -> list:
+        """The annotated part classes of each training view (annotation files only)."""
+        return [[p.cls for p in dd.read_view(data.split_dir, n, rgb=False, depth=False, segmentation=False).parts
+                 if p.pixels is None or p.pixels > 0] for n in data.names]
+
+    def sample_weights(self, data, power: float):
+        return balance.view_weights(self.sample_classes(data), power)
 
     def losses(self, model, batch) -> Dict[str, torch.Tensor]:
         images, targets, mpm, _ = batch

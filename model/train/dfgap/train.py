@@ -28,6 +28,8 @@ from typing import Dict, Iterator, List
 import torch
 from torch.utils.data import DataLoader, Sampler
 
+from . import balance
+from .autocast import Autocast
 from . import config as config_mod
 
 try:
@@ -39,14 +41,20 @@ CHECKPOINT_FORMAT = "dfgap-checkpoint"
 
 
 class EpochSampler(Sampler):
-    """Indices of epoch e: a permutation seeded by (seed, e), starting at `start`."""
+    """Indices of epoch e, starting at `start`: a permutation seeded by (seed, e), or with
+    weights, n draws with replacement from them under the same seed."""
 
-    def __init__(self, n: int, seed: int, epoch: int, start: int = 0):
+    def __init__(self, n: int, seed: int, epoch: int, start: int = 0, weights=None):
         self.n, self.seed, self.epoch, self.start = n, seed, epoch, start
+        self.weights = None if weights is None else torch.as_tensor(weights, dtype=torch.float64)
 
     def __iter__(self) -> Iterator[int]:
         g = torch.Generator().manual_seed(self.seed * 100003 + self.epoch)
-        return iter(torch.randperm(self.n, generator=g)[self.start:].tolist())
+        if self.weights is not None:
+            order = torch.multinomial(self.weights, self.n, replacement=True, generator=g)
+        else:
+            order = torch.randperm(self.n, generator=g)
+        return iter(order[self.start:].tolist())
 
     def __len__(self) -> int:
         return self.n - self.start
@@ -132,6 +140,8 @@ def parse_args(argv):
     ap.add_argument("--iterations", type=int, help="overrides train.iterations")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     ap.add_argument("--threads", type=int, help="overrides train.threads")
+    ap.add_argument("--autocast", choices=["off", "bf16"],
+                    help="overrides train.autocast, also on a resumed run (the arithmetic, not the model)")
     ap.add_argument("--stop-after", type=int, metavar="N",
                     help="stop at iteration N without changing the schedule (ablations compare runs "
                          "at the same point of the same schedule)")
@@ -149,6 +159,8 @@ def build_config(args) -> Dict:
         cfg["train"]["iterations"] = args.iterations
     if args.threads is not None:
         cfg["train"]["threads"] = args.threads
+    if args.autocast is not None:
+        cfg["train"]["autocast"] = args.autocast
     return cfg
 
 
@@ -163,6 +175,8 @@ def train(args) -> int:
             cfg["train"]["iterations"] = args.iterations
         if args.threads is not None:  # does not change the result, only the speed
             cfg["train"]["threads"] = args.threads
+        if args.autocast is not None:
+            cfg["train"]["autocast"] = args.autocast
     else:
         state = None
         cfg = build_config(args)
@@ -184,8 +198,21 @@ def train(args) -> int:
         json.dump(cfg, f, indent=1)
     with open(os.path.join(args.out, "command.txt"), "a") as f:
         f.write(command + "\n")
+    if tcfg.get("autocast", "off") not in ("off", "bf16"):
+        raise config_mod.ConfigError(f"train.autocast '{tcfg['autocast']}': off or bf16")
+    forward = Autocast(model) if tcfg.get("autocast", "off") == "bf16" else model
     data = stage.dataset(args.train, train=True)
     n, batch = len(data), int(tcfg["batch"])
+    weights = None
+    mode = tcfg.get("balance", "none")
+    if mode == "class":
+        weights = stage.sample_weights(data, float(tcfg.get("balance_power", 1.0)))
+        shares = balance.class_shares(weights, stage.sample_classes(data))
+        plain = balance.class_shares([1.0] * n, stage.sample_classes(data))
+        print("class shares of the parts drawn (plain -> balanced): " +
+              ", ".join(f"{c}: {plain[c]:.1%} -> {shares[c]:.1%}" for c in shares), file=sys.stderr, flush=True)
+    elif mode != "none":
+        raise config_mod.ConfigError(f"train.balance '{mode}': none or class")
     per_epoch = max(1, n // batch)
     total = int(tcfg["iterations"])
     end = min(total, args.stop_after) if args.stop_after else total
@@ -212,12 +239,12 @@ def train(args) -> int:
             epoch, offset = divmod(it, per_epoch)
             loader = DataLoader(data, batch_size=batch, drop_last=True, collate_fn=stage.collate,
                                 num_workers=int(tcfg["workers"]),
-                                sampler=EpochSampler(n, tcfg["seed"], epoch, offset * batch))
+                                sampler=EpochSampler(n, tcfg["seed"], epoch, offset * batch, weights))
             for b in loader:
                 lr = learning_rate(it, tcfg)
                 for g in opt.param_groups:
                     g["lr"] = lr
-                terms = stage.losses(model, b)
+                terms = stage.losses(forward, b)
                 loss = sum(terms.values())
                 opt.zero_grad(set_to_none=True)
                 grad_norm = float("nan")
@@ -268,6 +295,11 @@ def train(args) -> int:
                     save_checkpoint(os.path.join(args.out, f"checkpoint-{it}.pt"), snapshot(it))
                 if it >= end or stop["signal"] is not None:
                     break
+    except RuntimeError:
+        # a signal sent to the whole process group also ends the data-loading workers, and the
+        # loader then raises: that is still an interruption, with the state of step `it` intact
+        if stop["signal"] is None:
+            raise
     finally:
         if bar:
             bar.close()
