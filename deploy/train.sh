@@ -26,13 +26,12 @@ seg_args=(--stage seg --config gripper --iterations 20000 --threads 1
   --set train.lr=0.0005 --set train.balance_power=1.0 --set train.checkpoint_every=100)
 pose_args=(--stage pose --config gripper --iterations 30000 --threads 1
   --set train.batch=32 --set train.checkpoint_every=200)
-# bfloat16 autocast where the CPU has bfloat16 instructions (pose: 0.38x the step time there,
-# dfgap.autocast_bench); elsewhere it would be emulated, and slower than float32
-if grep -qwE 'avx512_bf16|amx_bf16' /proc/cpuinfo; then
-  pose_args+=(--autocast bf16)
-else
-  pose_args+=(--autocast off)
-fi
+# bfloat16 autocast where the CPU has bfloat16 instructions (there, dfgap.autocast_bench: pose
+# 0.38x and seg 0.73x the float32 step time at the same loss); elsewhere it would be emulated
+autocast=off
+grep -qwE 'avx512_bf16|amx_bf16' /proc/cpuinfo && autocast=bf16
+seg_args+=(--autocast "$autocast")
+pose_args+=(--autocast "$autocast")
 
 ensure_tools() {
   if [ ! -x build/dataset/synth/dfgap-synth ] || [ ! -x build/eval/dfgap-eval ]; then

@@ -1,7 +1,8 @@
 """bfloat16 autocast of a network's forward for training (train.autocast "bf16"), measured by
-dfgap.autocast_bench: on a CPU with avx512_bf16 the pose stage's step takes 0.38x the time of
-float32 at the same loss. The losses run in float32 on the float32 outputs: some of their ops
-have no bfloat16 kernels (torch.eye), and their sums want the precision.
+dfgap.autocast_bench: on a CPU with avx512_bf16 a step takes 0.38x (pose) and 0.73x (seg, whose
+RPN and RoI heads stay float32: seg_net.py) the time of float32, at the same loss over 12 steps.
+The losses run in float32 on the float32 outputs: some of their ops have no bfloat16 kernels
+(torch.eye), and their sums want the precision.
 """
 
 import torch

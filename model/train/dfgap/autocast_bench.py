@@ -18,7 +18,6 @@ import torch
 from torch.utils.data import DataLoader
 
 from . import config as config_mod
-from .autocast import Autocast
 from .train import stage_for
 
 
@@ -28,7 +27,7 @@ def run(stage, model, batches, bf16: bool, lr: float):
     model.train()
     for b in batches:
         t0 = time.perf_counter()
-        terms = stage.losses(Autocast(model) if bf16 else model, b)
+        terms = stage.losses(stage.autocast_forward(model) if bf16 else model, b)
         loss = sum(terms.values())
         opt.zero_grad(set_to_none=True)
         loss.backward()

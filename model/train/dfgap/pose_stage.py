@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from . import balance, losses
+from .autocast import Autocast
 from . import pose_losses as pl
 from .crop import MIN_SIDE, crop_part, crop_to_pixels, mask_box
 from .pose_data import PosePartDataset, collate
@@ -42,6 +43,9 @@ class PoseStage:
 
     def collate(self, items: List[Dict[str, torch.Tensor]]) -> Dict[str, torch.Tensor]:
         return collate(items)
+
+    def autocast_forward(self, model):
+        return Autocast(model)
 
     def sample_classes(self, data: PosePartDataset) -> list:
         return [[int(c)] for c in data.windows.a["cls"]]

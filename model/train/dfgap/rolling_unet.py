@@ -43,13 +43,22 @@ class DoubleConv(nn.Sequential):
                          nn.Conv2d(cmid, cout, 3, padding=1), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
 
 
+class FloatLayerNorm(nn.LayerNorm):
+    """LayerNorm at its weights' precision whatever its input: under bfloat16 autocast
+    (train.autocast) torch 1.13's CPU layer_norm refuses a bfloat16 input with float32 weights;
+    a no-op otherwise (float32, and float64 for dfgap.golden's reference run)."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return super().forward(x.to(self.weight.dtype))
+
+
 class FeatureIncentive(nn.Module):
     """3x3 conv, GELU, LayerNorm over channels; (B, C, H, W) in and out."""
 
     def __init__(self, cin: int, cout: int, eps: float = 1e-5):
         super().__init__()
         self.proj = nn.Conv2d(cin, cout, 3, padding=1)
-        self.norm = nn.LayerNorm(cout, eps=eps)
+        self.norm = FloatLayerNorm(cout, eps=eps)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = gelu(self.proj(x)).permute(0, 2, 3, 1)
@@ -61,7 +70,7 @@ class Lo2(nn.Module):
         super().__init__()
         self.fc_h1, self.fc_w1 = nn.Linear(c, c), nn.Linear(c, c)  # branch 1: roll H, then W
         self.fc_w2, self.fc_h2 = nn.Linear(c, c), nn.Linear(c, c)  # branch 2: roll W, then H
-        self.norm = nn.LayerNorm(2 * c, eps=eps)
+        self.norm = FloatLayerNorm(2 * c, eps=eps)
         self.fuse_mlp = nn.Linear(2 * c, c)
         self.dw = nn.Conv2d(c, c, 3, padding=1, groups=c)
         self.pw = nn.Conv2d(c, c, 1)
@@ -83,7 +92,7 @@ class Lo2(nn.Module):
         return self.out(torch.cat([mlp, conv], dim=-1)).permute(0, 3, 1, 2)
 
 
-class ChannelNorm(nn.LayerNorm):
+class ChannelNorm(FloatLayerNorm):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return super().forward(x.permute(0, 2, 3, 1)).permute(0, 3, 1, 2)
 

@@ -51,6 +51,9 @@ class SegmentationNet(nn.Module):
     def __init__(self, cfg: Dict):
         super().__init__()
         self.cfg = cfg
+        # train.autocast "bf16": the backbone, mixture model and pyramid under bfloat16 autocast;
+        # the RPN and RoI heads stay float32 (torchvision's NMS has no bfloat16 kernel)
+        self.autocast_features = False
         self.image_size = int(cfg["image_size"])
         if self.image_size % 32:
             raise ValueError(f"seg.image_size must be a multiple of 32, got {self.image_size}")
@@ -122,7 +125,12 @@ class SegmentationNet(nn.Module):
         if images.shape[-2] != s or (s != self.image_size and not (self.training and s % 32 == 0)):
             raise ValueError(f"SegmentationNet expects (B, 3, {self.image_size}, {self.image_size}), got "
                              f"{tuple(images.shape)}")
-        feats = self.features(images)
+        if self.autocast_features:
+            with torch.autocast("cpu", dtype=torch.bfloat16):
+                feats = self.features(images)
+            feats = {k: v.float() for k, v in feats.items()}
+        else:
+            feats = self.features(images)
         pyramid = OrderedDict((k, feats[k]) for k in LEVELS)
         image_list = ImageList(images, [(s, s)] * images.shape[0])
         proposals, rpn_losses = self.rpn(image_list, pyramid, targets)

@@ -52,6 +52,10 @@ class SegStage:
     def collate(self, items):
         return collate(items)
 
+    def autocast_forward(self, model):
+        model.autocast_features = True
+        return model
+
     def sample_classes(self, data) -> list:
         """The annotated part classes of each training view (annotation files only)."""
         return [[p.cls for p in dd.read_view(data.split_dir, n, rgb=False, depth=False, segmentation=False).parts

@@ -29,7 +29,6 @@ import torch
 from torch.utils.data import DataLoader, Sampler
 
 from . import balance
-from .autocast import Autocast
 from . import config as config_mod
 
 try:
@@ -200,7 +199,7 @@ def train(args) -> int:
         f.write(command + "\n")
     if tcfg.get("autocast", "off") not in ("off", "bf16"):
         raise config_mod.ConfigError(f"train.autocast '{tcfg['autocast']}': off or bf16")
-    forward = Autocast(model) if tcfg.get("autocast", "off") == "bf16" else model
+    forward = stage.autocast_forward(model) if tcfg.get("autocast", "off") == "bf16" else model
     data = stage.dataset(args.train, train=True)
     n, batch = len(data), int(tcfg["batch"])
     weights = None

@@ -143,6 +143,17 @@ def test_pose_trains_with_the_gripper_switches(tmp_path):
     assert last[header.index("depth_gt")] > 0 and np.isfinite(last[header.index("loss")])
 
 
+def test_segmentation_trains_under_bf16_autocast(tmp_path):
+    run = str(tmp_path / "seg")
+    args = ["--stage", "seg", "--config", "gripper", "--train", os.path.join(FIXTURE, "train"), "--out", run,
+            "--quiet", "--set", "train.log_every=1", "--set", "train.workers=0", "--set", "train.batch=2",
+            "--iterations", "2", "--autocast", "bf16"]
+    assert train.main(args) == 0
+    rows = open(os.path.join(run, "log.csv")).read().splitlines()
+    header = rows[0].split(",")
+    assert np.isfinite(float(rows[-1].split(",")[header.index("loss")]))
+
+
 def test_packed_run_state_resumes_and_never_overwrites_a_newer_run(tmp_path):
     run = str(tmp_path / "seg")
     args = ["--stage", "seg", "--config", "edge", "--train", os.path.join(FIXTURE, "train"), "--out", run,
