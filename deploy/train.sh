@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Trains the product's model (config "gripper", model/train/dfgap/config.py) on the gripper
-# benchmark, resuming from the run state committed under model/weights/runs/, or from
+# benchmark, resuming from the run state committed under model/weights/run-state/, or from
 # ~/.cache/dfgap/runs when that is further along. Every process of a work session ends with it,
 # and a new machine has only what is committed: `run` is the one command that goes on anywhere.
 #
 #   deploy/train.sh run     make what is missing (build, benchmark, pose windows), restore, and
 #                           train both stages side by side, one thread each, until the schedules
 #                           end or SIGINT / SIGTERM (each stage checkpoints on the way out)
-#   deploy/train.sh save    pack both runs into model/weights/runs/ (commit them), with their
+#   deploy/train.sh save    pack both runs into model/weights/run-state/ (commit them), with their
 #                           logs and validation curves under docs/results/training/
 #   deploy/train.sh curves  score the snapshots not yet scored on 100 val views, draw the curves
 set -euo pipefail
@@ -16,7 +16,7 @@ cd "$root"
 py=/usr/bin/python3
 runs=${DFGAP_RUNS:-$HOME/.cache/dfgap/runs}
 data=$root/data/gapart-synth-gripper
-packed=$root/model/weights/runs
+packed=$root/model/weights/run-state
 results=$root/docs/results/training
 stages=(seg pose)
 

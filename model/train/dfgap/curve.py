@@ -78,7 +78,7 @@ def plot(rows: List[Dict], stage: str, title: str, png: str) -> None:
     ax.frame(title, "iteration", label)
     ax.line(xs, ys, (200, 80, 0))
     ax.markers(xs, ys, (200, 80, 0))
-    _legend(img, [(f"every {xs[1] - xs[0] if len(xs) > 1 else 0} iterations", (200, 80, 0), "marker")], 300, 72)
+    _legend(img, [(f"{len(xs)} snapshot{'s' if len(xs) != 1 else ''}", (200, 80, 0), "marker")], 330, 72)
     cv2.imwrite(png, img)
 
 
