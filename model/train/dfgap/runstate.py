@@ -22,7 +22,7 @@ from typing import Dict
 
 import torch
 
-from .train import CHECKPOINT_FORMAT, load_checkpoint, save_checkpoint
+from .train import CHECKPOINT_FORMAT, load_checkpoint, read_state, save_checkpoint
 
 PACKED_FORMAT = "dfgap-run-state"
 _MOMENTS = ("exp_avg", "exp_avg_sq", "max_exp_avg_sq")
@@ -35,9 +35,7 @@ def _read(path: str) -> bytes:
 
 def pack(run_dir: str, out: str) -> Dict:
     ckpt = os.path.join(run_dir, "checkpoint.pt")
-    state = torch.load(ckpt, map_location="cpu")
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise RuntimeError(f"{ckpt}: not a DFGAP checkpoint")
+    state = read_state(ckpt, CHECKPOINT_FORMAT, "checkpoint")
     model = {k: v.half() if v.is_floating_point() else v for k, v in state["model"].items()}
     opt = state["optimizer"]
     packed_opt = {"param_groups": opt["param_groups"], "state": {}}
@@ -73,12 +71,7 @@ def _unpack(packed: Dict) -> Dict:
 
 
 def restore(packed_path: str, run_dir: str) -> str:
-    try:
-        packed = torch.load(packed_path, map_location="cpu")
-    except Exception as e:  # torch raises several types for damaged files
-        raise RuntimeError(f"{packed_path}: not a readable run state ({e})") from e
-    if not isinstance(packed, dict) or packed.get("format") != PACKED_FORMAT:
-        raise RuntimeError(f"{packed_path}: not a packed DFGAP run state")
+    packed = read_state(packed_path, PACKED_FORMAT, "packed run state")
     ckpt = os.path.join(run_dir, "checkpoint.pt")
     if os.path.exists(ckpt):
         have = int(load_checkpoint(ckpt, packed["stage"])["iteration"])

@@ -95,13 +95,19 @@ def save_checkpoint(path: str, state: Dict) -> None:
     os.replace(tmp, path)
 
 
-def load_checkpoint(path: str, stage: str) -> Dict:
+def read_state(path: str, fmt: str, what: str) -> Dict:
+    """A torch file holding a dict whose "format" is fmt; RuntimeError naming the file otherwise."""
     try:
         state = torch.load(path, map_location="cpu")
     except Exception as e:  # torch raises several types for damaged files
-        raise RuntimeError(f"{path}: not a readable checkpoint ({e})") from e
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise RuntimeError(f"{path}: not a DFGAP checkpoint")
+        raise RuntimeError(f"{path}: not a readable {what} ({e})") from e
+    if not isinstance(state, dict) or state.get("format") != fmt:
+        raise RuntimeError(f"{path}: not a DFGAP {what}")
+    return state
+
+
+def load_checkpoint(path: str, stage: str) -> Dict:
+    state = read_state(path, CHECKPOINT_FORMAT, "checkpoint")
     if state.get("stage") != stage:
         raise RuntimeError(f"{path}: a '{state.get('stage')}' checkpoint, not '{stage}'")
     return state
