@@ -21,7 +21,7 @@ target_link_libraries(edge_config_test PRIVATE dfgap_edge_config)
 add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
 set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
-  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};DFGAP_INSTALLED_CONFIG=${CMAKE_BINARY_DIR}/deploy/dfgap-edge.toml;PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
 # Its own binary: it replaces malloc for the whole process to count allocations.
 dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)

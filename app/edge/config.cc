@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -68,7 +69,12 @@ void read_modbus(TomlSection s, ModbusConfig& m) {
   s.strings("allow", m.tcp.allow);
   s.boolean("allow_writes", m.tcp.allow_writes);
   s.strings("write_allow", m.tcp.write_allow);
-  s.integer("byte_timeout_ms", 1, 60000, m.tcp.byte_timeout_ms);
+  s.integer("request_timeout_ms", 1, 60000, m.tcp.request_timeout_ms);
+  // Asked for only to say what took its place (a pause per byte let a dribbling client stay).
+  int64_t byte_timeout = -1;
+  s.integer("byte_timeout_ms", -1, std::numeric_limits<int64_t>::max(), byte_timeout);
+  if (byte_timeout != -1)
+    s.fail("byte_timeout_ms", "replaced by request_timeout_ms, the deadline for a whole request (1..60000)");
   s.integer("send_timeout_ms", 1, 60000, m.tcp.send_timeout_ms);
   s.integer("idle_timeout_s", 0, 86400, m.tcp.idle_timeout_s);
   s.integer("max_parts", 1, plc::kMaxPartsCap, m.map.max_parts);

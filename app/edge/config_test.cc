@@ -47,7 +47,7 @@ TEST(EdgeConfig, ShippedExampleIsTheDefaults) {
   EXPECT_EQ(c->modbus.tcp.allow, d.modbus.tcp.allow);
   EXPECT_EQ(c->modbus.tcp.allow_writes, d.modbus.tcp.allow_writes);
   EXPECT_EQ(c->modbus.tcp.write_allow, d.modbus.tcp.write_allow);
-  EXPECT_EQ(c->modbus.tcp.byte_timeout_ms, d.modbus.tcp.byte_timeout_ms);
+  EXPECT_EQ(c->modbus.tcp.request_timeout_ms, d.modbus.tcp.request_timeout_ms);
   EXPECT_EQ(c->modbus.tcp.send_timeout_ms, d.modbus.tcp.send_timeout_ms);
   EXPECT_EQ(c->modbus.tcp.idle_timeout_s, d.modbus.tcp.idle_timeout_s);
   EXPECT_EQ(c->modbus.map.max_parts, d.modbus.map.max_parts);

@@ -58,9 +58,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-tcp", no_tcp, "No Modbus TCP server");
   app.add_option("--max-connections", tcp.max_connections, "Concurrent TCP clients")->capture_default_str();
   app.add_option("--allow", tcp.allow, "Admit only these clients (a.b.c.d or a.b.c.d/n; repeat)");
-  app.add_option("--write-allow", tcp.write_allow, "Only these clients may write the control block");
+  app.add_option("--write-allow", tcp.write_allow,
+                 "Only these clients may write the control block (default here: every admitted client)");
   app.add_flag("--read-only", read_only, "Refuse every write (exception 1)");
-  app.add_option("--byte-timeout-ms", tcp.byte_timeout_ms, "Longest pause inside a request")->capture_default_str();
+  app.add_option("--request-timeout-ms", tcp.request_timeout_ms, "Deadline for a whole request")->capture_default_str();
   app.add_option("--send-timeout-ms", tcp.send_timeout_ms, "Drop a client that stops reading")->capture_default_str();
   app.add_option("--idle-timeout-s", tcp.idle_timeout_s, "Drop silent TCP clients (0: never)")->capture_default_str();
   app.add_option("--rtu", rtu.device, "Also serve Modbus RTU on this serial device");
@@ -105,6 +106,8 @@ int main(int argc, char** argv) {
   map_config.word_order = *order;
   hs.latch_results = !no_latch;
   tcp.allow_writes = !read_only;
+  // A test peer on the loopback: unlike the service, which admits no writer until named.
+  if (tcp.write_allow.empty()) tcp.write_allow = {"0.0.0.0/0"};
   rtu.allow_writes = !read_only;
   if (parity.size() != 1) return fail("--parity: N, E or O");
   rtu.parity = parity[0];
@@ -192,7 +195,8 @@ int main(int argc, char** argv) {
     const auto st = tcp_server->stats();
     std::cout << "dfgap-plc-demo: stopping; tcp accepted " << st.accepted << ", requests " << st.requests
               << ", exceptions " << st.exceptions << ", refused " << st.refused_address + st.refused_limit
-              << " (address " << st.refused_address << ", limit " << st.refused_limit << "), dropped: timeout "
+              << " (address " << st.refused_address << ", no thread " << st.refused_limit << "), evicted "
+              << st.evicted << ", dropped: idle " << st.dropped_idle << ", timeout "
               << st.dropped_timeout << ", malformed " << st.dropped_malformed << ", not reading "
               << st.dropped_not_reading << std::endl;
   }

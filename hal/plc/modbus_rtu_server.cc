@@ -10,6 +10,7 @@
 
 #include <modbus/modbus.h>
 
+#include "hal/plc/modbus_request_shape.h"
 #include "hal/plc/modbus_responder.h"
 
 namespace dfgap::plc {
@@ -30,25 +31,6 @@ uint16_t crc16(const uint8_t* p, int n) {
     for (int b = 0; b < 8; ++b) crc = (crc & 1) ? static_cast<uint16_t>((crc >> 1) ^ 0xA001) : crc >> 1;
   }
   return crc;
-}
-
-// Bytes of a request after slave and function code up to (not including) a byte count that
-// follows, and where that count sits; -1: the length is not known from the function code.
-struct Shape {
-  int fixed;
-  int count_at;  // index into the body of a byte count adding to the length; -1: none
-};
-Shape request_shape(uint8_t function) {
-  switch (function) {
-    case 1: case 2: case 3: case 4: case 5: case 6: case 8: return {4, -1};
-    case 7: case 11: case 12: case 17: return {0, -1};
-    case 15: case 16: return {5, 4};
-    case 20: case 21: return {1, 0};
-    case 22: return {6, -1};
-    case 23: return {9, 8};
-    case 24: return {2, -1};
-    default: return {-1, -1};
-  }
 }
 
 // Frame reading for a server on a multi-drop line. libmodbus 3.1.6's modbus_receive, after a
@@ -73,7 +55,7 @@ class FrameReader {
     if (p[0].revents & (POLLERR | POLLNVAL | POLLHUP)) return kDeviceError;
     if (!get(fd, buf, length, 2, c_.byte_timeout_ms)) return skip(fd, kBad);
     if (buf[0] != c_.slave_id && buf[0] != MODBUS_BROADCAST_ADDRESS) return skip(fd, kSkipped);
-    const Shape shape = request_shape(buf[1]);
+    const RequestShape shape = request_shape(buf[1]);
     if (shape.fixed < 0) return skip(fd, kBad);
     if (!get(fd, buf, length, 2 + shape.fixed, c_.byte_timeout_ms)) return skip(fd, kBad);
     int total = 2 + shape.fixed + 2;

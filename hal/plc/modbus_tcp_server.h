@@ -1,8 +1,9 @@
 #pragma once
-// Modbus TCP server on the register image (libmodbus 3.1.6). An acceptor thread admits clients
-// (allow-list, connection limit) and gives each connection its own thread and libmodbus context,
-// so a client that stalls mid-frame or stops reading holds up nobody else: its thread waits out
-// the byte timeout (or the send timeout) and drops it.
+// Modbus TCP server on the register image (libmodbus 3.1.6 builds the replies). An acceptor thread
+// admits clients (allow-list) and gives each connection its own thread, so a client that stalls
+// mid-request or stops reading holds up nobody else: its thread drops it at the request deadline
+// (or the send timeout). When every slot is taken, a new client takes the longest-idle one's: a
+// PLC that power-cycled leaves half-open connections behind, and they must not lock it out.
 #include <atomic>
 #include <cstdint>
 #include <list>
@@ -23,23 +24,25 @@ namespace dfgap::plc {
 struct TcpServerConfig {
   std::string bind_address = "0.0.0.0";   // IPv4
   uint16_t port = 502;                    // 0: any free port (port() says which)
-  int max_connections = 16;               // 1..500 (libmodbus waits with select(): fds < 1024)
+  int max_connections = 256;              // 1..500 (a thread each); one more drops the longest-idle
   std::vector<std::string> allow;         // clients admitted ("a.b.c.d", "a.b.c.d/n"); empty: any
   bool allow_writes = true;               // control-block writes at all
-  std::vector<std::string> write_allow;   // clients that may write; empty: every admitted client
-  int byte_timeout_ms = 500;              // the longest pause inside one request
+  std::vector<std::string> write_allow;   // clients that may write; empty: none ("0.0.0.0/0": all)
+  int request_timeout_ms = 1000;          // a whole request, from its first byte
   int send_timeout_ms = 2000;             // a client that stops reading is dropped after this
-  int idle_timeout_s = 0;                 // drop connections silent this long; 0: never
+  int idle_timeout_s = 60;                // drop connections silent this long; 0: never
 };
 
 struct TcpServerStats {
   uint64_t accepted = 0;
   uint64_t refused_address = 0;  // not on the allow-list
-  uint64_t refused_limit = 0;    // max_connections reached
+  uint64_t refused_limit = 0;    // no thread could be started for it
+  uint64_t evicted = 0;          // the longest-idle connection, dropped for a new client
   uint64_t active = 0;
   uint64_t requests = 0;
   uint64_t exceptions = 0;
-  uint64_t dropped_timeout = 0;  // half a frame, then silence past the byte timeout
+  uint64_t dropped_idle = 0;     // silent for idle_timeout_s
+  uint64_t dropped_timeout = 0;  // a request not whole by the request deadline
   uint64_t dropped_malformed = 0;
   uint64_t dropped_not_reading = 0;  // a reply could not be sent within the send timeout
 };
@@ -63,12 +66,18 @@ class ModbusTcpServer {
     bool may_write = false;
     std::thread thread;
     std::atomic<bool> done{false};
+    bool evicted = false;                  // acceptor thread only
+    std::atomic<int64_t> last_active_ns{0};  // steady clock: accepted, or a request's first byte
   };
   ModbusTcpServer(const TcpServerConfig& config, PlcHandshake& plc, AddressFilter allow,
                   AddressFilter write_allow, UniqueFd listen_fd, UniqueFd stop_fd, uint16_t port);
   void accept_loop();
+  // Takes one client off the listen queue; false when none is waiting.
+  bool admit_next();
   void serve(Connection& c);
   void reap(bool all);
+  // Makes room for one more connection: drops the longest-idle one when every slot is taken.
+  void evict_if_full();
 
   const TcpServerConfig config_;
   PlcHandshake& plc_;
@@ -77,8 +86,8 @@ class ModbusTcpServer {
   const uint16_t port_;
   std::list<std::unique_ptr<Connection>> connections_;  // acceptor thread only
 
-  std::atomic<uint64_t> accepted_{0}, refused_address_{0}, refused_limit_{0}, active_{0},
-      requests_{0}, exceptions_{0}, dropped_timeout_{0}, dropped_malformed_{0},
+  std::atomic<uint64_t> accepted_{0}, refused_address_{0}, refused_limit_{0}, evicted_{0}, active_{0},
+      requests_{0}, exceptions_{0}, dropped_idle_{0}, dropped_timeout_{0}, dropped_malformed_{0},
       dropped_not_reading_{0};
   std::thread acceptor_;
 };

@@ -26,7 +26,9 @@ RECORDING = ROOT / "tests/fixtures/recordings/test-views.dfrec"
 SPLITS = [TINY / "test-seen", TINY / "test-unseen"]
 # At 0.01 the model fills all 16 records (max_parts) on every view: the worst case the arena and
 # the register map hold, whatever the shipped weights score.
-CONFIG = '[model]\nscore_threshold = 0.01\n[modbus]\nport = 0\nbind = "127.0.0.1"\n[log]\nlevel = "info"\n'
+CONFIG = ('[model]\nscore_threshold = 0.01\n[modbus]\nport = 0\nbind = "127.0.0.1"\nwrite_allow = ["127.0.0.1"]\n'
+          '[log]\nlevel = "info"\n')
+INSTALLED_CONFIG = Path(os.environ.get("DFGAP_INSTALLED_CONFIG", ""))
 INTRINSICS = "intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n"
 FRAMES_PROCESSED, FRAMES_DROPPED, SEGMENTATION_TIME, POSE_TIME = 22, 24, 28, 29
 
@@ -238,6 +240,48 @@ class EdgeTest(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, "".join(log))
         self.assertIn("triggers 3", "".join(log))
 
+    def test_the_installed_configuration_refuses_writes_until_write_allow_names_the_plc(self):
+        """The configuration the package installs (build/deploy/dfgap-edge.toml), with only what a
+        test machine needs changed: a free port on the loopback, the repository's model, a replay."""
+        text = INSTALLED_CONFIG.read_text()
+        for line in ('bind = "0.0.0.0"', "port = 502", "write_allow = []", "allow = []",
+                     'source = "v4l2:/dev/video0"', 'path = "/usr/share/dfgap-edge/dfgap-edge-int8.dfgap"'):
+            self.assertIn(line, text)
+        text = (text.replace('bind = "0.0.0.0"', 'bind = "127.0.0.1"').replace("port = 502", "port = 0")
+                .replace('"/usr/share/dfgap-edge/dfgap-edge-int8.dfgap"', f'"{ROOT}/model/weights/dfgap-edge-int8.dfgap"')
+                .replace('source = "v4l2:/dev/video0"', f'source = "replay:{RECORDING}"')
+                .replace("loop = false", "loop = true").replace("paced = false", "paced = true"))
+        plc_line = 'write_allow = ["127.0.0.1"]'  # docs/deployment.md's line, with the PLC's address
+        for name, cfg_text, writes in (("as installed", text, False),
+                                       ("with the PLC named", text.replace("write_allow = []", plc_line), True)):
+            with self.subTest(name):
+                cfg = self.dir / f"installed-{writes}.toml"
+                cfg.write_text(cfg_text)
+                proc, port, log = self.start_run(cfg)
+                try:
+                    c = ModbusTcpClient("127.0.0.1", port=port, timeout=5)
+                    self.assertTrue(c.connect())
+                    rr = c.read_holding_registers(peer.MAP_VERSION, 1, slave=1)
+                    self.assertFalse(rr.isError(), rr)
+                    self.assertEqual(rr.registers, [1])
+                    for rr in (c.write_register(peer.CONTROL, peer.CTL_TRIGGER_ENABLE, slave=1),
+                               c.write_registers(peer.CONTROL, [peer.CTL_TRIGGER_ENABLE, 0], slave=1)):
+                        if writes:
+                            self.assertFalse(rr.isError(), rr)
+                        else:
+                            self.assertTrue(rr.isError(), rr)
+                            self.assertEqual(rr.exception_code, 1)  # ILLEGAL FUNCTION
+                    control = c.read_holding_registers(peer.CONTROL, 1, slave=1).registers[0]
+                    self.assertEqual(control, peer.CTL_TRIGGER_ENABLE if writes else 0)
+                    c.close()
+                    proc.send_signal(signal.SIGTERM)
+                    rest, _ = proc.communicate(timeout=30)
+                    log.append(rest)
+                finally:
+                    if proc.poll() is None:
+                        proc.kill()
+                self.assertEqual(proc.returncode, 0, "".join(log))
+
     def test_looping_replay_of_unreadable_frames_idles_and_stops_on_sigterm(self):
         # The shipped recording with every payload corrupted (headers and their CRCs intact).
         bad = self.dir / "unreadable.dfrec"
@@ -327,6 +371,8 @@ class EdgeTest(unittest.TestCase):
              ":2:9: modbus.allow: client address '10.0.0.0/33': prefix length must be 0..32"),
             ('[modbus]\nwrite_allow = ["127.0.0.1", "plc.local"]\n',
              ":2:15: modbus.write_allow: client address 'plc.local': not an IPv4 address"),
+            ('[modbus]\nbyte_timeout_ms = 500\n',
+             ":2:19: modbus.byte_timeout_ms: replaced by request_timeout_ms, the deadline for a whole request"),
         ]
         for text, message in cases:
             with self.subTest(text=text):

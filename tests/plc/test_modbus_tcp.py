@@ -1,7 +1,11 @@
 """Modbus TCP against real peers: mbpoll and pymodbus read and drive dfgap-plc-demo on
 127.0.0.1 (docs/modbus.md). Run by ctest (plc_modbus_tcp) with DFGAP_PLC_DEMO set."""
+import re
+import resource
+import selectors
 import socket
 import struct
+import subprocess
 import threading
 import time
 import unittest
@@ -171,7 +175,7 @@ class Handshake(unittest.TestCase):
 class ManyClients(unittest.TestCase):
     def test_200_concurrent_clients(self):
         n, reads = 200, 10
-        with Demo("--max-connections", "250", "--mode", "continuous", "--period-ms", "5", "--no-latch") as d:
+        with Demo("--mode", "continuous", "--period-ms", "5", "--no-latch") as d:  # the default limit
             barrier = threading.Barrier(n)
             latencies, errors = [], []
             lock = threading.Lock()
@@ -210,29 +214,6 @@ class ManyClients(unittest.TestCase):
               f"p50 {peer.percentile(latencies, 50) * 1e3:.2f}, p99 {peer.percentile(latencies, 99) * 1e3:.2f}, "
               f"max {max(latencies) * 1e3:.2f}", flush=True)
 
-    def test_connection_limit(self):
-        with Demo("--max-connections", "4") as d:
-            held = [client(d.port) for _ in range(4)]
-            for c in held:
-                regs(c, peer.STATUS, 1)
-            extra = peer.connect(d.port)
-            self.assertTrue(peer.closed_by_peer(extra, 2.0), "the fifth connection should be closed")
-            extra.close()
-            held.pop().close()
-            deadline = time.monotonic() + 3
-            while True:  # the server notices the close within its poll interval
-                again = peer.connect(d.port)
-                again.sendall(peer.mbap(peer.read_pdu(peer.STATUS, 1)))
-                if peer.recv_frame(again) is not None:
-                    break
-                again.close()
-                self.assertLess(time.monotonic(), deadline, "no slot came free")
-                time.sleep(0.05)
-            again.close()
-            for c in held:
-                c.close()
-        self.assertRegex(d.output(), r"refused [1-9]")
-
     def test_allow_list_and_write_permission(self):
         with Demo("--allow", "127.0.0.2", "--allow", "127.0.1.0/24", "--write-allow", "127.0.1.0/24") as d:
             outsider = peer.connect(d.port)  # from 127.0.0.1
@@ -259,6 +240,121 @@ class ManyClients(unittest.TestCase):
             c.close()
 
 
+def served_in(port, timeout=3.0):
+    """Seconds from connect to the reply of one read on a new connection."""
+    t = time.perf_counter()
+    s = peer.connect(port, timeout=timeout)
+    s.sendall(peer.mbap(peer.read_pdu(peer.MAP_VERSION, 1)))
+    reply = peer.recv_frame(s)
+    took = time.perf_counter() - t
+    s.close()
+    assert reply == (3, bytes([2, 0, 1])), f"no reply to a new client: {reply}"
+    return took
+
+
+class StaleConnections(unittest.TestCase):
+    """Idle and half-open connections (a PLC that power-cycled leaves them) never lock a client out."""
+
+    def test_a_new_client_takes_the_longest_idle_slot(self):
+        with Demo("--max-connections", "4") as d:
+            held = [client(d.port) for _ in range(4)]
+            for c in held:
+                regs(c, peer.STATUS, 1)
+            for i in (0, 1, 3):  # held[2] is now the longest idle
+                regs(held[i], peer.STATUS, 1)
+            extra = client(d.port)
+            self.assertEqual(regs(extra, peer.MAP_VERSION, 1), [1])
+            self.assertTrue(peer.closed_by_peer(held[2].socket, 2.0), "the longest-idle connection should go")
+            for i in (0, 1, 3):
+                self.assertEqual(regs(held[i], peer.MAP_VERSION, 1), [1], f"connection {i} should stay")
+            for c in held + [extra]:
+                c.close()
+        self.assertRegex(d.output(), r"evicted 1\b")
+
+    def test_1100_idle_connections_do_not_lock_a_new_client_out(self):
+        n = 1100
+        soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+        if soft < n + 100:
+            resource.setrlimit(resource.RLIMIT_NOFILE, (min(hard, 4096), hard))
+        with Demo() as d:  # the defaults
+            t0 = time.monotonic()
+            held = [peer.connect(d.port) for _ in range(n)]
+            opened = time.monotonic() - t0
+            first = served_in(d.port, timeout=5)  # while the server may still be taking the 1100
+            # Held: the server has taken every one, and closed those that made room (256 slots).
+            sel = selectors.DefaultSelector()
+            for s in held:
+                sel.register(s, selectors.EVENT_READ)
+            dropped, deadline = 0, time.monotonic() + 10
+            while dropped < n - 256 and time.monotonic() < deadline:
+                for key, _ in sel.select(timeout=0.5):
+                    sel.unregister(key.fileobj)
+                    dropped += 1
+            caught_up = time.monotonic() - t0
+            sel.close()
+            later = [served_in(d.port) for _ in range(20)]
+            for s in held:
+                s.close()
+            print(f"\n{n} connections opened in {opened:.2f} s; a new client right after served in "
+                  f"{first * 1e3:.1f} ms; the server held 256 and had dropped {dropped} idle ones "
+                  f"{caught_up:.2f} s after the first connect; then 20 new clients: max "
+                  f"{max(later) * 1e3:.1f} ms", flush=True)
+            self.assertGreaterEqual(dropped, n - 256)
+            self.assertLess(max(later), 0.1)
+            self.assertLess(first, 1.0)
+        m = re.search(r"tcp accepted (\d+), .*evicted (\d+)", d.output())
+        self.assertIsNotNone(m, d.output())
+        self.assertEqual(int(m.group(1)), n + 21)
+        self.assertGreaterEqual(int(m.group(2)), n - 256)  # 256 slots by default: the others made room
+
+    def test_idle_connections_are_dropped(self):
+        with Demo("--idle-timeout-s", "1") as d:
+            s = peer.connect(d.port)
+            t = time.monotonic()
+            self.assertTrue(peer.closed_by_peer(s, 5.0), "an idle client should be dropped")
+            took = time.monotonic() - t
+            s.close()
+            self.assertGreater(took, 0.9)
+            self.assertLess(took, 2.0)
+        self.assertRegex(d.output(), r"dropped: idle 1\b")
+
+    def test_keepalive_is_on(self):
+        with Demo() as d:
+            c = client(d.port)
+            regs(c, peer.STATUS, 1)
+            # ss -o prints the server socket's timer: keepalive, due within the 10 s idle time.
+            out = subprocess.run(["ss", "-tnoH", "state", "established", f"( sport = :{d.port} )"],
+                                 capture_output=True, text=True, check=True).stdout
+            c.close()
+        self.assertRegex(out, r"timer:\(keepalive,\d+(\.\d+)?(ms|sec),0\)", out)
+
+    def test_a_dribbling_client_is_dropped_at_the_request_deadline(self):
+        with Demo() as d:  # request_timeout_ms 1000 by default
+            frame = peer.mbap(peer.read_pdu(peer.STATUS, 4))
+            s = peer.connect(d.port)
+            t = time.monotonic()
+            sent, closed = 0, False
+            for b in frame:
+                try:
+                    s.sendall(bytes([b]))
+                except (BrokenPipeError, ConnectionResetError):
+                    closed = True
+                    break
+                sent += 1
+                if peer.closed_by_peer(s, 0.4):  # one byte every 400 ms, listening meanwhile
+                    closed = True
+                    break
+            took = time.monotonic() - t
+            s.close()
+            self.assertLess(served_in(d.port), 0.1)  # nobody else waited on it
+            print(f"\na client sending one byte every 400 ms dropped after {took:.2f} s and {sent} of "
+                  f"{len(frame)} bytes (request deadline 1 s)", flush=True)
+            self.assertTrue(closed, "the dribbling client was never dropped")
+            self.assertGreater(took, 0.95)
+            self.assertLess(took, 1.5)
+        self.assertRegex(d.output(), r"timeout 1\b")
+
+
 class SlowAndStalledClients(unittest.TestCase):
     def _latencies(self, port, n=200):
         c = client(port)
@@ -276,9 +372,9 @@ class SlowAndStalledClients(unittest.TestCase):
                 self._stall(cut)
 
     def _stall(self, cut):
-        # The byte timeout (3 s) is long against the reads, so the reads below happen while the
+        # The request deadline (3 s) is long against the reads, so the reads below happen while the
         # stalled client is still connected; their latency is what the stall costs others.
-        with Demo("--byte-timeout-ms", "3000") as d:
+        with Demo("--request-timeout-ms", "3000") as d:
             baseline = self._latencies(d.port)
             stalled = peer.connect(d.port)
             frame = peer.mbap(peer.read_pdu(peer.STATUS, 4))
@@ -294,8 +390,8 @@ class SlowAndStalledClients(unittest.TestCase):
                   f"({reads_took:.2f} s): latency ms p50 {peer.percentile(during, 50) * 1e3:.3f}, "
                   f"p99 {peer.percentile(during, 99) * 1e3:.3f}, max {max(during) * 1e3:.3f} "
                   f"(alone: p50 {peer.percentile(baseline, 50) * 1e3:.3f}, max {max(baseline) * 1e3:.3f}); "
-                  f"stalled client dropped after {dropped_after:.2f} s (byte timeout 3 s)", flush=True)
-            self.assertTrue(closed, "the stalled client should be dropped after the byte timeout")
+                  f"stalled client dropped after {dropped_after:.2f} s (request deadline 3 s)", flush=True)
+            self.assertTrue(closed, "the stalled client should be dropped at the request deadline")
             self.assertGreaterEqual(dropped_after, 2.9)
             # Bounds for a loaded machine: far below the 3 s a serialised server would add.
             self.assertLess(peer.percentile(during, 99), 0.25)

@@ -29,6 +29,7 @@ mode = "gpio"
 timeout_ms = 20000  # a frame at 10 fps comes long before; generous for a loaded emulator
 [modbus]
 port = $mb_port
+write_allow = ["127.0.0.1"]  # mbpoll, the PLC here, on the guest's loopback
 trigger_enabled_at_start = true
 ${1:-}
 [gpio]
