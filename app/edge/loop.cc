@@ -55,6 +55,7 @@ plc::LoopDiagnostics EdgeLoop::diagnostics() const {
 LoopProgress EdgeLoop::progress(int last_frame_parts) const {
   LoopProgress p;
   p.captured = captured_;
+  p.capture_passes = capture_passes_;
   p.processed = processed_;
   p.inference_passes = inference_passes_;
   p.parts = parts_;
@@ -86,6 +87,7 @@ camera::Grab EdgeLoop::grab(const std::atomic<bool>& stop, camera::Frame& frame)
   for (;;) {
     const int64_t left_ms = (deadline - monotonic_ns()) / 1000000;
     const camera::Grab g = source_.next(milliseconds(std::clamp<int64_t>(left_ms, 1, kStopSliceMs)), frame);
+    ++capture_passes_;
     if (g != camera::Grab::kTimeout || stop || monotonic_ns() >= deadline) return g;
   }
 }
@@ -178,6 +180,7 @@ void EdgeLoop::inference_thread(const std::atomic<bool>& stop) {
         continue;
       }
       if (slot >= 0 || pipeline_.drained(Stage::kCaptured)) break;
+      ++inference_passes_;  // back from an empty wait: alive, though the camera sends nothing
       if (triggered && monotonic_ns() - t_trigger > int64_t{options_.trigger_timeout_ms} * 1000000) break;
     }
     if (slot < 0) {

@@ -50,8 +50,9 @@ struct LoopCounters {
 // What the loop has done so far, as its publishing thread sees it on each of its passes.
 struct LoopProgress {
   uint64_t captured = 0;          // frames from the source
+  uint64_t capture_passes = 0;    // the capture thread back from the source: a frame, a timeout, a loss
   uint64_t processed = 0;         // through the model
-  uint64_t inference_passes = 0;  // model runs (failed ones too) and trigger waits that came back empty
+  uint64_t inference_passes = 0;  // model runs (failed ones too) and trigger or frame waits that came back empty
   uint64_t parts = 0;
   int last_frame_parts = 0;       // parts in the frame published last
   bool camera_lost = false;       // the source reported the camera lost and has not delivered since
@@ -117,7 +118,7 @@ class EdgeLoop {
   std::vector<int64_t> latencies_;  // ring, preallocated
   size_t latency_count_ = 0;
   int64_t next_stats_ns_ = 0;
-  std::atomic<uint64_t> captured_{0}, processed_{0}, published_{0}, failed_{0}, triggers_{0},
+  std::atomic<uint64_t> captured_{0}, capture_passes_{0}, processed_{0}, published_{0}, failed_{0}, triggers_{0},
       trigger_timeouts_{0}, parts_{0}, inference_passes_{0};
   std::atomic<bool> camera_lost_{false};
   std::atomic<uint64_t> source_dropped_{0}, source_skipped_{0};  // the source's, copied by capture

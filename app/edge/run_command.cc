@@ -53,9 +53,13 @@ int run_command(const CommonArgs& common) {
   camera::SourceOptions so = config.camera.options;
   so.log = [](const std::string& line) { spdlog::warn("camera: {}", line); };
   status("opening the camera " + config.camera.source);
-  auto source = camera::open_source(config.camera.source, so);
-  if (!source) return refuse(source.error().message, plc::ErrorCode::kCameraLost);
+  // A camera that is not there is waited for in this process (the PLC sees ERROR_CODE 1 meanwhile);
+  // only one that is there and refuses the configuration ends the service.
+  bool camera_absent = false;
+  auto source = camera::open_service_source(config.camera.source, so, camera_absent);
+  if (!source) return refuse(source.error().message, plc::ErrorCode::kConfig);
   const camera::FrameFormat format = (*source)->format();
+  if (camera_absent) hs.set_error(plc::ErrorCode::kCameraLost);
   spdlog::info("camera {}: {}x{} {}", (*source)->description(), format.width, format.height,
                camera::name_of(format.pixel_format));
   const auto intrinsics = configured_intrinsics(config);
@@ -102,7 +106,7 @@ int run_command(const CommonArgs& common) {
                        stop);
   loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });
   status("waiting for the first frame from the camera " + (*source)->description());
-  hs.set_online(true);
+  if (!camera_absent) hs.set_online(true);  // else once its first frame comes (the loop)
   spdlog::info("online: trigger {}", config.trigger.mode == TriggerMode::kFreeRun ? "free-run"
                                      : config.trigger.mode == TriggerMode::kGpio  ? "gpio"
                                                                                    : "modbus");

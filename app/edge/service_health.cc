@@ -38,12 +38,17 @@ ServiceHealth::ServiceHealth(const ServiceNotifier& notifier, const plc::PlcHand
                                                          : options.status_interval_ns) {}
 
 const char* ServiceHealth::stall_reason(const LoopProgress& p, uint16_t heartbeat) const {
-  if (p.camera_lost) return "camera lost";
   if (options_.triggered && options_.trigger_input_failed && options_.trigger_input_failed())
     return "GPIO trigger input failed";
-  if (p.captured == base_.captured) return "no frame from the camera";
-  if (options_.triggered ? p.inference_passes == base_.inference_passes : p.processed == base_.processed)
-    return "no frame through the model";
+  // The loop's own threads, not the camera: a camera that is lost or silent is the PLC's to see
+  // (ERROR_CODE), and a restart would not bring it back sooner than the in-process reopen.
+  if (p.capture_passes == base_.capture_passes) return "the capture thread is stuck in the camera";
+  const bool frames = p.captured != base_.captured;
+  if (frames && !options_.triggered) {
+    if (p.processed == base_.processed) return "no frame through the model";
+  } else if (p.inference_passes == base_.inference_passes) {
+    return frames ? "no frame through the model" : "the inference thread is stuck";
+  }
   // A heartbeat slower than the keep-alives cannot be judged between two of them.
   if (int64_t{options_.heartbeat_ms} * 2'000'000 <= interval_ns_ && heartbeat == base_heartbeat_)
     return "PLC interface: heartbeat stopped";
@@ -60,12 +65,14 @@ void ServiceHealth::on_pass(const LoopProgress& p, int64_t now_ns) {
     return;
   }
   if (!ready_) {
-    if (p.captured == 0) return;
+    // A camera missing at start is waited for in-process, serving the PLC meanwhile.
+    if (p.captured == 0 && !p.camera_lost) return;
     ready_ = true;
     base_ = p;
     base_heartbeat_ = heartbeat_of(plc_);
     base_ns_ = last_status_ns_ = now_ns;
-    notifier_.ready("serving: the camera streams, the model is loaded");
+    notifier_.ready(p.captured ? "serving: the camera streams, the model is loaded"
+                               : "serving without a camera: it is not there; error 1 (camera lost) until it comes");
     return;
   }
   if (now_ns - base_ns_ < interval_ns_) return;
@@ -82,11 +89,17 @@ void ServiceHealth::on_pass(const LoopProgress& p, int64_t now_ns) {
     notifier_.status(status);
     return;
   }
-  std::snprintf(status, sizeof status,
-                "serving: %.2f frames/s, %d parts in the last frame, %" PRIu64 " frames, %" PRIu64
-                " parts in all; last error: %s",
-                double(p.processed - base_.processed) / std::max(seconds, 1e-9), p.last_frame_parts, p.processed,
-                p.parts, error_text(plc_.status().error_code));
+  if (p.camera_lost || p.captured == base_.captured)
+    std::snprintf(status, sizeof status,
+                  "serving without a camera (%s); %" PRIu64 " frames in all; last error: %s",
+                  p.camera_lost ? "lost, reopening it" : "no frame since the last report", p.processed,
+                  error_text(plc_.status().error_code));
+  else
+    std::snprintf(status, sizeof status,
+                  "serving: %.2f frames/s, %d parts in the last frame, %" PRIu64 " frames, %" PRIu64
+                  " parts in all; last error: %s",
+                  double(p.processed - base_.processed) / std::max(seconds, 1e-9), p.last_frame_parts, p.processed,
+                  p.parts, error_text(plc_.status().error_code));
   if (notifier_.keepalive_interval_ns() > 0) {
     notifier_.keepalive(status);
     ++keepalives_;

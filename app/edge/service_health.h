@@ -1,11 +1,13 @@
 #pragma once
-// The service's health as the service manager sees it: ready once the first frame came (the
-// model is loaded before the loop starts), then a keep-alive only while the loop makes progress
-// (service_notifier.h sends them). Progress since the last keep-alive: frames from the camera
-// and the camera not lost, frames through the model (triggered: the inference thread back from
-// each trigger wait or model run, while the trigger input lives), and the PLC interface's
-// heartbeat advancing. A hung model, a camera that stops delivering, a dead GPIO trigger input or
-// a dead PLC interface stop the keep-alives, and the manager's watchdog restarts the service.
+// The service's health as the service manager sees it: ready once the first frame came or the
+// camera is known lost (the model is loaded before the loop starts), then a keep-alive only while
+// the loop's own threads make progress (service_notifier.h sends them): the capture thread back
+// from the camera (a frame, a timeout or a loss), frames through the model while frames come (else
+// the inference thread back from its waits; triggered: from each trigger wait or model run, while
+// the trigger input lives), and the PLC interface's heartbeat advancing. The watchdog guards the
+// loop, not the camera: a camera lost or silent is shown to the PLC (ERROR_CODE) and reopened in
+// the process. A hung model, a capture thread stuck in a driver, a dead GPIO trigger input or a
+// dead PLC interface stop the keep-alives, and the manager's watchdog restarts the service.
 // Runs on the loop's publishing thread (LoopPassHook); allocates nothing.
 #include <atomic>
 #include <cstdint>

@@ -1,8 +1,9 @@
-// The health check on the real loop: a paced recording whose camera goes silent for a while
-// (frames 5 s apart in the middle) through the shipped int8 model, keep-alives to a real notify
-// socket. While frames flow keep-alives come at the interval; while the camera is silent the
-// process and its threads run on but none comes, a "stalled" status says why; they come back
-// with the frames. A timer thread would have kept pinging through the silence.
+// The health check on the real loop, keep-alives to a real notify socket, the shipped int8 model.
+// The watchdog guards the loop, not the camera: a paced recording whose camera goes silent for a
+// while (frames 5 s apart in the middle) keeps the keep-alives coming, with a status that says the
+// camera sends nothing; a source whose next() hangs (a capture thread stuck in a driver) stops them
+// and a "stalled" status says why, and they come back when it returns. A timer thread would have
+// kept pinging through the hang.
 #include <sys/socket.h>
 #include <sys/un.h>
 
@@ -34,14 +35,15 @@ namespace {
 using std::chrono::milliseconds;
 
 constexpr int64_t kFrameGapMs = 100, kSilenceMs = 5000;
-constexpr int kFramesEachSide = 30;  // 3 s of frames, 5 s of silence, 3 s of frames
+constexpr int kFramesEachSide = 30;  // 3 s of frames, 5 s of silence (or a hang), 3 s of frames
 
 std::filesystem::path source_dir() {
   const char* d = std::getenv("DFGAP_SOURCE_DIR");
   return d ? d : ".";
 }
 
-std::filesystem::path silent_camera_recording(const std::filesystem::path& dir) {
+// silence_ms: the gap between the two halves' frames.
+std::filesystem::path recording(const std::filesystem::path& dir, int64_t silence_ms) {
   camera::RecorderConfig rc;
   rc.dir = dir;
   rc.min_free_bytes = 0;
@@ -55,7 +57,7 @@ std::filesystem::path silent_camera_recording(const std::filesystem::path& dir) 
     f.format = camera::packed_format(320, 320, camera::PixelFormat::kRGB24);
     f.data = std::span<const uint8_t>(rgb.data, rgb.total() * 3);
     f.sequence = uint64_t(i);
-    t_ms += i == kFramesEachSide ? kSilenceMs : kFrameGapMs;
+    t_ms += i == kFramesEachSide ? silence_ms : kFrameGapMs;
     f.t_monotonic = f.t_driver = milliseconds(t_ms);
     EXPECT_TRUE((*rec)->write(f).ok());
   }
@@ -63,32 +65,59 @@ std::filesystem::path silent_camera_recording(const std::filesystem::path& dir) 
   return dir;
 }
 
+// A camera whose next() hangs once, for hang_ms, after `after` frames: a capture thread stuck in a
+// driver call. The hang is on the loop's own capture thread, as a stuck ioctl would be.
+class HangingSource : public camera::FrameSource {
+ public:
+  HangingSource(camera::FrameSource& inner, uint64_t after, int64_t hang_ms)
+      : inner_(inner), after_(after), hang_ms_(hang_ms) {}
+  camera::FrameFormat format() const override { return inner_.format(); }
+  camera::Grab next(milliseconds timeout, camera::Frame& frame) override {
+    if (frames_ == after_ && !hung_) {
+      hung_ = true;
+      hang_from_ns = monotonic_ns();
+      std::this_thread::sleep_for(milliseconds(hang_ms_));
+      hang_to_ns = monotonic_ns();
+    }
+    const camera::Grab g = inner_.next(timeout, frame);
+    frames_ += g == camera::Grab::kFrame;
+    return g;
+  }
+  camera::SourceStats stats() const override { return inner_.stats(); }
+  std::string description() const override { return "hanging " + inner_.description(); }
+  std::atomic<int64_t> hang_from_ns{0}, hang_to_ns{0};
+
+ private:
+  camera::FrameSource& inner_;
+  const uint64_t after_;
+  const int64_t hang_ms_;
+  uint64_t frames_ = 0;
+  bool hung_ = false;
+};
+
 struct Received {
   int64_t t_ns;
   std::string text;
 };
 
-TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames) {
-  cv::setNumThreads(0);
-  ASSERT_TRUE(setup_logging("warn").ok());
-  const auto dir = std::filesystem::temp_directory_path() / ("dfgap-health-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  camera::ReplayConfig replay;
-  replay.path = silent_camera_recording(dir / "rec");
-  replay.paced = true;
-  auto src = camera::ReplaySource::open(replay);
-  ASSERT_TRUE(src.ok()) << src.error().message;
+struct LoopRun {
+  std::vector<Received> received;
+  std::vector<int64_t> processed_ns;  // when each frame came out of the model
+  int64_t t0 = 0;
+};
 
+// The real loop over `source` until it ends, with the health check and a notify socket listening.
+LoopRun run_loop(camera::FrameSource& source, const std::filesystem::path& dir) {
+  LoopRun run;
   const std::string socket_path = (dir / "notify").string();
   UniqueFd manager(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
   sockaddr_un address{};
   address.sun_family = AF_UNIX;
   std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
-  ASSERT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  EXPECT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
   const timeval wait{0, 100000};
-  ASSERT_EQ(::setsockopt(manager.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait), 0);
+  EXPECT_EQ(::setsockopt(manager.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait), 0);
   std::mutex mu;
-  std::vector<Received> received;
   std::atomic<bool> reading{true};
   std::thread reader([&] {
     char message[1024];
@@ -96,7 +125,7 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
       const ssize_t got = ::recv(manager.get(), message, sizeof message - 1, 0);
       if (got <= 0) continue;
       std::lock_guard lock(mu);
-      received.push_back({monotonic_ns(), std::string(message, size_t(got))});
+      run.received.push_back({monotonic_ns(), std::string(message, size_t(got))});
     }
   });
   ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
@@ -107,67 +136,121 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCameraIsSilentAndComeBackWithItsFrames
   config.model.path = source_dir() / "model/weights/dfgap-edge-int8.dfgap";
   config.log.stats_interval_s = 0;
   auto perception = Perception::create(perception_options(config, 320, 320, std::nullopt));
-  ASSERT_TRUE(perception.ok()) << perception.error().message;
+  EXPECT_TRUE(perception.ok()) << perception.error().message;
   auto plc = plc::PlcHandshake::create(config.modbus.map, config.modbus.handshake);
-  ASSERT_TRUE(plc.ok());
+  EXPECT_TRUE(plc.ok());
   auto converter = camera::RgbConverter::create();
-  ASSERT_TRUE(converter.ok());
-  Publisher publisher(**plc, config.grasp, std::nullopt, 0);
-  std::atomic<bool> stop{false};
-  EdgeLoop loop(loop_options(config), **src, **converter, **perception, publisher, **plc, nullptr, nullptr);
-  ServiceHealth health(notifier, **plc, HealthOptions{.heartbeat_ms = config.modbus.handshake.heartbeat_ms}, stop);
-  // When each frame came out of the model (the publishing thread writes, this one reads after
-  // run() returns; reserved, so the hook does not allocate).
-  std::vector<int64_t> processed_ns;
-  processed_ns.reserve(2 * kFramesEachSide);
-  uint64_t processed = 0;
-  loop.set_pass_hook([&](const LoopProgress& p) {
-    const int64_t now = monotonic_ns();
-    health.on_pass(p, now);
-    if (p.processed > processed && processed_ns.size() < processed_ns.capacity()) processed_ns.push_back(now);
-    processed = p.processed;
-  });
-  const int64_t t0 = monotonic_ns();
-  ASSERT_TRUE(loop.run(stop).ok());  // the recording ends
+  EXPECT_TRUE(converter.ok());
+  if (perception.ok() && plc.ok() && converter.ok()) {
+    Publisher publisher(**plc, config.grasp, std::nullopt, 0);
+    std::atomic<bool> stop{false};
+    EdgeLoop loop(loop_options(config), source, **converter, **perception, publisher, **plc, nullptr, nullptr);
+    ServiceHealth health(notifier, **plc, HealthOptions{.heartbeat_ms = config.modbus.handshake.heartbeat_ms}, stop);
+    // Reserved, so the hook does not allocate; read after run() returns.
+    run.processed_ns.reserve(2 * kFramesEachSide);
+    uint64_t processed = 0;
+    loop.set_pass_hook([&](const LoopProgress& p) {
+      const int64_t now = monotonic_ns();
+      health.on_pass(p, now);
+      if (p.processed > processed && run.processed_ns.size() < run.processed_ns.capacity())
+        run.processed_ns.push_back(now);
+      processed = p.processed;
+    });
+    run.t0 = monotonic_ns();
+    EXPECT_TRUE(loop.run(stop).ok());  // the recording ends
+  }
   std::this_thread::sleep_for(milliseconds(200));
   reading = false;
   reader.join();
   ::unsetenv("NOTIFY_SOCKET");
   ::unsetenv("WATCHDOG_USEC");
+  return run;
+}
+
+// The longest stretch without a frame out of the model, on the health check's own clock.
+std::pair<int64_t, int64_t> longest_silence(const LoopRun& run) {
+  int64_t from = run.t0, to = run.processed_ns.empty() ? run.t0 : run.processed_ns.front();
+  for (size_t i = 1; i < run.processed_ns.size(); ++i)
+    if (run.processed_ns[i] - run.processed_ns[i - 1] > to - from)
+      from = run.processed_ns[i - 1], to = run.processed_ns[i];
+  return {from, to};
+}
+
+std::filesystem::path temp_dir(const char* what) {
+  const auto dir = std::filesystem::temp_directory_path() / (std::string(what) + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+TEST(ServiceHealth, KeepalivesGoOnWhileTheCameraIsSilent) {
+  cv::setNumThreads(0);
+  ASSERT_TRUE(setup_logging("warn").ok());
+  const auto dir = temp_dir("dfgap-health-");
+  camera::ReplayConfig replay;
+  replay.path = recording(dir / "rec", kSilenceMs);
+  replay.paced = true;
+  auto src = camera::ReplaySource::open(replay);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  const LoopRun run = run_loop(**src, dir);
   std::filesystem::remove_all(dir);
 
-  // The silence as the health check sees it, on its own clock: the longest stretch without a
-  // frame out of the model. It starts when the last frame before the camera's gap is out (later
-  // than its capture by a frame's inference time) and ends when the first one after it is out,
-  // so it holds whatever the machine's speed, the pacing's origin or the frames the latest-frame
-  // policy dropped.
-  ASSERT_GE(processed_ns.size(), 2u);
-  int64_t silence_from = t0, silence_to = processed_ns.front();
-  for (size_t i = 1; i < processed_ns.size(); ++i)
-    if (processed_ns[i] - processed_ns[i - 1] > silence_to - silence_from)
-      silence_from = processed_ns[i - 1], silence_to = processed_ns[i];
-  // The camera's 5 s gap less a frame's inference on either side: at least 3 s unless a frame
-  // takes over a second, which the loop would then show as its own stall.
+  ASSERT_GE(run.processed_ns.size(), 2u);
+  const auto [silence_from, silence_to] = longest_silence(run);
+  // The camera's 5 s gap less a frame's inference on either side.
   ASSERT_GE(silence_to - silence_from, int64_t{3'000'000'000}) << "no silence seen in the loop's progress";
-  ASSERT_LE(silence_to - silence_from, int64_t{kSilenceMs + 3000} * 1000000) << "the loop stalled beyond the camera's gap";
-  std::vector<int64_t> before, during, after;
-  int stalled = 0, ready = 0;
-  for (const Received& r : received) {
+  int ready = 0, during = 0, said_no_frame = 0, stalled = 0;
+  for (const Received& r : run.received) {
     ready += r.text.rfind("READY=1", 0) == 0;
-    if (r.text.find("stalled for") != std::string::npos && r.text.find("no frame from the camera") != std::string::npos)
-      if (++stalled == 1) std::printf("%s\n", r.text.c_str());
-    if (r.text.rfind("WATCHDOG=1", 0) != 0) continue;
-    // The first keep-alive after the last progress is the one that reports it (it comes up to an
-    // interval and a pass later); any other in the silence would be a keep-alive without progress.
-    const bool reports_last_progress = r.t_ns >= silence_from && (before.empty() || before.back() < silence_from);
-    (r.t_ns < silence_from || (reports_last_progress && r.t_ns < silence_to) ? before
-     : r.t_ns < silence_to                                                  ? during
-                                                                            : after)
-        .push_back(r.t_ns);
+    // A frame slower through the model than the 0.5 s interval (a loaded machine) may say so; a
+    // stall of a thread, or one blamed on the camera, would be this test's failure.
+    if (r.text.find("stalled for") != std::string::npos && r.text.find("through the model") == std::string::npos &&
+        ++stalled == 1)
+      std::printf("%s\n", r.text.c_str());
+    if (r.text.rfind("WATCHDOG=1", 0) != 0 || r.t_ns < silence_from + 600'000'000 || r.t_ns > silence_to) continue;
+    ++during;
+    if (r.text.find("serving without a camera (no frame since the last report)") != std::string::npos && ++said_no_frame == 1)
+      std::printf("%s\n", r.text.c_str());
   }
-  std::printf("keep-alives: %zu while frames flow, %zu while the camera is silent, %zu after; %d stall status lines\n",
-              before.size(), during.size(), after.size(), stalled);
+  std::printf("%d keep-alives while the camera was silent for %.1f s\n", during,
+              double(silence_to - silence_from) / 1e9);
   EXPECT_EQ(ready, 1);
+  EXPECT_GE(during, 4);  // every 0.5 s over at least 2.4 s
+  EXPECT_GE(said_no_frame, 1);
+  EXPECT_EQ(stalled, 0);
+}
+
+TEST(ServiceHealth, KeepalivesStopWhileTheCaptureThreadHangsAndComeBackAfter) {
+  cv::setNumThreads(0);
+  ASSERT_TRUE(setup_logging("warn").ok());
+  const auto dir = temp_dir("dfgap-health-hang-");
+  camera::ReplayConfig replay;
+  // The hang covers the recording's gap, so the paced frames after it are due after it too.
+  replay.path = recording(dir / "rec", kSilenceMs);
+  replay.paced = true;
+  auto src = camera::ReplaySource::open(replay);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  HangingSource hanging(**src, kFramesEachSide, kSilenceMs);
+  const LoopRun run = run_loop(hanging, dir);
+  std::filesystem::remove_all(dir);
+
+  const int64_t hang_from = hanging.hang_from_ns, hang_to = hanging.hang_to_ns;
+  ASSERT_GT(hang_to, hang_from) << "the source never hung";
+  std::vector<int64_t> before, during, after;
+  int stalled = 0;
+  for (const Received& r : run.received) {
+    if (r.text.find("stalled for") != std::string::npos &&
+        r.text.find("the capture thread is stuck") != std::string::npos && ++stalled == 1)
+      std::printf("%s\n", r.text.c_str());
+    if (r.text.rfind("WATCHDOG=1", 0) != 0) continue;
+    // The first keep-alive in the hang may report the progress made just before it began (it
+    // comes up to an interval and a pass later); any other inside it would be one without progress.
+    const bool reports_last_progress = r.t_ns >= hang_from && r.t_ns < hang_from + 700'000'000 &&
+                                       (before.empty() || before.back() < hang_from);
+    (r.t_ns < hang_from || reports_last_progress ? before : r.t_ns < hang_to ? during : after).push_back(r.t_ns);
+  }
+  std::printf("keep-alives: %zu before the hang, %zu during its %.1f s, %zu after; %d stall status lines\n",
+              before.size(), during.size(), double(hang_to - hang_from) / 1e9, after.size(), stalled);
   EXPECT_GE(before.size(), 3u);
   EXPECT_EQ(during.size(), 0u);
   EXPECT_GE(stalled, 2);  // at most one an interval, over 5 s
@@ -216,6 +299,7 @@ TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
     const int64_t end = monotonic_ns() + how_long.count() * 1000000;
     while (monotonic_ns() < end) {
       ++p.captured;
+      ++p.capture_passes;
       ++p.inference_passes;
       health.on_pass(p, monotonic_ns());
       std::this_thread::sleep_for(milliseconds(20));

@@ -3,12 +3,13 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 # The sources, the recording format and the conversion; libcamera only in libcamera_source.cc.
 add_library(dfgap_camera pixel_format.cc frame.cc frame_source.cc recording_format.cc recorder.cc
-            replay_source.cc rgb_conversion.cc v4l2_source.cc libcamera_source.cc open_source.cc latest_buffer.cc)
+            replay_source.cc rgb_conversion.cc v4l2_source.cc libcamera_source.cc open_source.cc latest_buffer.cc
+            reopening_source.cc)
 target_link_libraries(dfgap_camera PUBLIC dfgap_common opencv_core opencv_imgproc opencv_imgcodecs
                       PUBLIC Threads::Threads PRIVATE PkgConfig::LIBCAMERA PkgConfig::TURBOJPEG)
 
 dfgap_test(camera_test frame_test.cc recording_format_test.cc recorder_test.cc replay_source_test.cc
-           rgb_conversion_test.cc latest_buffer_test.cc)
+           rgb_conversion_test.cc latest_buffer_test.cc reopening_source_test.cc)
 target_link_libraries(camera_test PRIVATE dfgap_camera)
 
 # Its own binary: it interposes malloc for the whole process.

@@ -1,8 +1,12 @@
 #include "hal/camera/open_source.h"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdio>
 
 #include "hal/camera/libcamera_source.h"
+#include "hal/camera/reopening_source.h"
 #include "hal/camera/replay_source.h"
 #include "hal/camera/v4l2_source.h"
 
@@ -53,6 +57,40 @@ Result<std::unique_ptr<FrameSource>> open_source(const std::string& spec, const 
     return upcast(ReplaySource::open(c));
   }
   return Error{"source '" + spec + "': expected v4l2:DEVICE, libcamera:[ID] or replay:PATH"};
+}
+
+namespace {
+
+// Not there at all (rather than there and refusing): the device node is missing, or libcamera
+// lists no such camera.
+bool camera_missing(const std::string& kind, const std::string& arg) {
+  if (kind == "v4l2") return ::access((arg.empty() ? "/dev/video0" : arg).c_str(), F_OK) != 0;
+  auto ids = list_libcamera_cameras();
+  if (!ids) return false;
+  return arg.empty() ? ids->empty() : std::find(ids->begin(), ids->end(), arg) == ids->end();
+}
+
+}  // namespace
+
+Result<std::unique_ptr<FrameSource>> open_service_source(const std::string& spec, const SourceOptions& o,
+                                                         bool& absent) {
+  absent = false;
+  const std::string kind = spec.substr(0, spec.find(':'));
+  if (kind != "v4l2" && kind != "libcamera") return open_source(spec, o);
+  const std::string arg = spec.find(':') == std::string::npos ? "" : spec.substr(spec.find(':') + 1);
+  auto first = open_source(spec, o);
+  if (!first) {
+    if (!camera_missing(kind, arg)) return first.error();
+    absent = true;
+    o.log(spec + ": not there (" + first.error().message + "); waiting for it");
+  }
+  ReopeningConfig rc;
+  rc.open = [spec, o] { return open_source(spec, o); };
+  rc.name = spec;
+  rc.format = first ? (*first)->format() : packed_format(o.width, o.height, o.format);
+  rc.log = o.log;
+  return std::unique_ptr<FrameSource>(
+      new ReopeningSource(std::move(rc), first ? std::move(*first) : std::unique_ptr<FrameSource>()));
 }
 
 Status parse_size(const std::string& text, uint32_t& width, uint32_t& height) {

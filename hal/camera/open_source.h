@@ -21,6 +21,12 @@ struct SourceOptions {
 };
 
 Result<std::unique_ptr<FrameSource>> open_source(const std::string& spec, const SourceOptions& options);
+// The service's source: a camera (v4l2:, libcamera:) comes wrapped in a ReopeningSource, so that it
+// may go away and come back; one that is not there at all yet is waited for the same way (`absent`
+// set). Error: a replay that cannot be opened, or a camera that is there and refuses the
+// configuration (a format or size it does not offer): configuration errors, not losses.
+Result<std::unique_ptr<FrameSource>> open_service_source(const std::string& spec, const SourceOptions& options,
+                                                         bool& absent);
 // "640x480" -> width, height. Error names the text.
 Status parse_size(const std::string& text, uint32_t& width, uint32_t& height);
 
