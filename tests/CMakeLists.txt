@@ -74,12 +74,17 @@ set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CO
 # dfgap-edge run on the real dependencies in the emulated machine: vivid streaming into the shipped
 # int8 model, gpio-sim lines, mbpoll as the PLC. app_gpio_trigger: one frame per accepted trigger
 # edge and none without, the BUSY / READY / RESULT_VALID lines. app_camera_lost: vivid unbound
-# while streaming (the service keeps serving and shows the fault: ERROR_CODE 1, the error line,
-# not ONLINE, not READY), then bound again (reopened in the same process, a trigger gives a frame).
+# while streaming for longer than twice the watchdog time, under dfgap-notify-watchdog (systemd's
+# notify socket and WatchdogSec= in the guest; tests/hil/notify_watchdog.cc): the same process
+# keeps serving Modbus and feeding the watchdog and shows the fault (ERROR_CODE 1, the error line,
+# not ONLINE, not READY), then bound again (reopened in the same process, a trigger gives a frame);
+# then a start with the camera missing (READY, Modbus served, error 1) and the camera bound later.
+add_executable(dfgap-notify-watchdog hil/notify_watchdog.cc)
 foreach(edge_hil_test app_gpio_trigger app_camera_lost)
   add_test(NAME hil_${edge_hil_test}
            COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh ${edge_hil_test}
-                   --data ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge-int8.dfgap $<TARGET_FILE:dfgap-edge> mbpoll)
+                   --data ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge-int8.dfgap $<TARGET_FILE:dfgap-edge> mbpoll
+                   $<TARGET_FILE:dfgap-notify-watchdog>)
   set_tests_properties(hil_${edge_hil_test} PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil)
 endforeach()
 

@@ -42,5 +42,5 @@ target_link_libraries(edge_publish_test PRIVATE dfgap_edge)
 
 # The health check on the real loop and model against a real notify socket: keep-alives stop while
 # a paced recording's camera is silent and come back with its frames.
-dfgap_test(edge_service_health_test service_health_test.cc)
+dfgap_test(edge_service_health_test service_health_test.cc service_notifier_test.cc)
 target_link_libraries(edge_service_health_test PRIVATE dfgap_edge)

@@ -25,7 +25,8 @@ SourceStats ReopeningSource::stats() const {
 
 std::string ReopeningSource::description() const {
   std::lock_guard lock(mutex_);
-  return inner_ ? inner_->description() : config_.name + " (not there)";
+  if (inner_) return inner_->description();
+  return last_description_.empty() ? config_.name + " (not there)" : last_description_;
 }
 
 Grab ReopeningSource::next(std::chrono::milliseconds timeout, Frame& frame) {
@@ -43,6 +44,7 @@ Grab ReopeningSource::next(std::chrono::milliseconds timeout, Frame& frame) {
     closed_.rejected += i.rejected;
     closed_.lost += std::max<uint64_t>(i.lost, 1);
     closed_.reopened += i.reopened;
+    last_description_ = inner_->description();
     gone = std::move(inner_);
   }
   gone.reset();

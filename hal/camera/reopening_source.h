@@ -44,6 +44,7 @@ class ReopeningSource : public FrameSource {
   std::chrono::milliseconds backoff_{};
   std::chrono::steady_clock::time_point next_attempt_{};
   std::string last_error_;
+  std::string last_description_;  // of the source lost last: messages about its loss name it
   mutable std::mutex mutex_;  // inner_ against stats() and description() from other threads
   SourceStats closed_;        // counters of the sources closed so far, and the losses and reopens
 };

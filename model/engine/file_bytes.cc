@@ -1,8 +1,8 @@
 #include "model/engine/file_bytes.h"
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
@@ -12,25 +12,15 @@
 
 namespace dfgap::engine {
 
-FileBytes::~FileBytes() { unmap(); }
-
-void FileBytes::unmap() {
-  if (mapped_ && size_ > 0) ::munmap(const_cast<std::byte*>(data_), size_);
-  mapped_ = false;
-}
-
 FileBytes::FileBytes(FileBytes&& other) noexcept
     : data_(std::exchange(other.data_, nullptr)),
       size_(std::exchange(other.size_, 0)),
-      mapped_(std::exchange(other.mapped_, false)),
       owned_(std::move(other.owned_)) {}
 
 FileBytes& FileBytes::operator=(FileBytes&& other) noexcept {
   if (this != &other) {
-    unmap();
     data_ = std::exchange(other.data_, nullptr);
     size_ = std::exchange(other.size_, 0);
-    mapped_ = std::exchange(other.mapped_, false);
     owned_ = std::move(other.owned_);
   }
   return *this;
@@ -38,7 +28,7 @@ FileBytes& FileBytes::operator=(FileBytes&& other) noexcept {
 
 static Error system_error(int err) { return Error{std::string("cannot read: ") + std::strerror(err)}; }
 
-Result<FileBytes> FileBytes::map(const std::string& path) {
+Result<FileBytes> FileBytes::read(const std::string& path) {
   UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (!fd) return system_error(errno);
   struct stat st {};
@@ -47,13 +37,25 @@ Result<FileBytes> FileBytes::map(const std::string& path) {
   if (S_ISDIR(st.st_mode)) return system_error(EISDIR);
   if (!S_ISREG(st.st_mode)) return Error{"cannot read: not a regular file"};
   FileBytes out;
-  out.size_ = static_cast<size_t>(st.st_size);
-  if (out.size_ == 0) return out;  // mmap refuses zero bytes; the caller reports "truncated"
-  void* p = ::mmap(nullptr, out.size_, PROT_READ, MAP_PRIVATE, fd.get(), 0);
-  if (p == MAP_FAILED) return system_error(errno);
-  out.data_ = static_cast<const std::byte*>(p);
-  out.mapped_ = true;
-  return out;  // the mapping outlives the descriptor, which closes here
+  const size_t size = static_cast<size_t>(st.st_size);
+  out.owned_ = AlignedBlock::allocate(size);
+  if (size > 0 && out.owned_.data() == nullptr) return system_error(ENOMEM);
+  auto* dst = reinterpret_cast<char*>(out.owned_.data());
+  size_t have = 0;
+  while (have < size) {
+    const ssize_t got = ::read(fd.get(), dst + have, size - have);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) return system_error(errno);
+    if (got == 0) break;
+    have += static_cast<size_t>(got);
+  }
+  // Written to while read: neither the old bytes nor the new ones, whole.
+  char extra = 0;
+  if (have != size || ::read(fd.get(), &extra, 1) != 0)
+    return Error{"cannot read: the file changed size while it was read (" + std::to_string(size) + " bytes at open)"};
+  out.data_ = out.owned_.data();
+  out.size_ = size;
+  return out;
 }
 
 Result<FileBytes> FileBytes::copy(std::span<const std::byte> bytes) {

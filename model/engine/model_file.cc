@@ -133,7 +133,7 @@ float to_float32(double d) {
 }  // namespace
 
 Result<ModelFile> ModelFile::open(const std::string& path) {
-  auto bytes = FileBytes::map(path);
+  auto bytes = FileBytes::read(path);
   if (!bytes) return with_context(path, bytes.error());
   return validate(std::move(bytes).value(), path);
 }

@@ -282,6 +282,65 @@ class EdgeTest(unittest.TestCase):
                         proc.kill()
                 self.assertEqual(proc.returncode, 0, "".join(log))
 
+    def test_overwriting_the_model_file_in_place_while_running_changes_nothing(self):
+        """An update copied over the model file in place (truncated, then written) while the service
+        runs: the weights it validated at start are its own copy, so it neither crashes (a mapping
+        of a truncated file faults with SIGBUS) nor runs on the new bytes."""
+        model = self.dir / "overwritten.dfgap"
+        model.write_bytes((ROOT / "model/weights/dfgap-edge-int8.dfgap").read_bytes())
+        cfg = self.dir / "overwritten.toml"
+        cfg.write_text(CONFIG.replace("[model]\n", f'[model]\npath = "{model}"\n') +
+                       f'[camera]\nsource = "replay:{RECORDING}"\nloop = true\npaced = true\n' + INTRINSICS)
+        proc, port, log = self.start_run(cfg)
+        try:
+            c = ModbusTcpClient("127.0.0.1", port=port, timeout=5)
+            self.assertTrue(c.connect())
+
+            def frames():
+                return peer.u32(c.read_holding_registers(FRAMES_PROCESSED, 2, slave=1).registers, 0)
+
+            def first_parts(n, distinct=0):
+                """(part count, the first record's words) of n results after the current one, or
+                until `distinct` different ones came."""
+                seen = []
+                last = peer.u32(c.read_holding_registers(peer.RESULT_ID, 2, slave=1).registers, 0)
+                deadline = time.monotonic() + 120
+                while (len(set(seen)) < distinct if distinct else len(seen) < n) and time.monotonic() < deadline:
+                    r = c.read_holding_registers(peer.RESULT_ID, 16, slave=1).registers
+                    rid = peer.u32(r, 0)
+                    if rid != last:
+                        last = rid
+                        rec = c.read_holding_registers(peer.INT_RECORDS, 20, slave=1).registers
+                        if peer.u32(rec, 0) == rid:  # one snapshot (docs/modbus.md)
+                            seen.append((r[peer.PART_COUNT - peer.RESULT_ID], tuple(rec[2:20])))
+                    time.sleep(0.01)
+                return seen
+
+            deadline = time.monotonic() + 120
+            while frames() < 4 and time.monotonic() < deadline:
+                time.sleep(0.1)
+            before = set(first_parts(0, distinct=4))  # the recording's 4 views
+            self.assertEqual(len(before), 4, before)
+            with open(model, "r+b") as f:  # in place: the same inode, truncated and rewritten
+                f.truncate(0)
+                f.write(b"\xa5" * 4096)
+            at = frames()
+            after = set(first_parts(4))
+            self.assertGreater(frames(), at)
+            self.assertTrue(after, "no result after the overwrite")
+            self.assertLessEqual(after, before, "results changed after the model file was overwritten")
+            self.assertIsNone(proc.poll(), "the service died when its model file was overwritten")
+            c.close()
+            proc.send_signal(signal.SIGTERM)
+            rest, _ = proc.communicate(timeout=30)
+            log.append(rest)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        self.assertEqual(proc.returncode, 0, "".join(log))
+        print(f"model file overwritten in place at frame {at}: the service went on, {len(after)} distinct results "
+              f"after it, all among the {len(before)} before")
+
     def test_looping_replay_of_unreadable_frames_idles_and_stops_on_sigterm(self):
         # The shipped recording with every payload corrupted (headers and their CRCs intact).
         bad = self.dir / "unreadable.dfrec"

@@ -47,9 +47,10 @@ alive() { kill -0 "$edge" 2>/dev/null || { echo "dfgap-edge exited"; exit 1; }; 
 show_log() { echo "---- dfgap-edge log"; cat /tmp/edge.log; echo "----"; }
 
 # Runs the service on /tmp/edge.toml (its pid in $edge, its log in /tmp/edge.log, printed at
-# exit) and waits until it is online and drives READY.
+# exit) and waits until it is online and drives READY. $EDGE_WRAP, when set, is a command the
+# service runs under (dfgap-notify-watchdog ... --). $1 = "no-ready": waits for online only.
 edge_start() {
-  dfgap-edge run -c /tmp/edge.toml > /tmp/edge.log 2>&1 &
+  ${EDGE_WRAP:-} dfgap-edge run -c /tmp/edge.toml > /tmp/edge.log 2>&1 &
   edge=$!
   trap show_log EXIT
   local limit=$(( $(ms) + 120000 ))
@@ -58,5 +59,5 @@ edge_start() {
     [ "$(ms)" -lt "$limit" ] || { echo "dfgap-edge not online after 120 s"; exit 1; }
     sleep 0.2
   done
-  wait_for $READY 1
+  [ "${1:-}" = no-ready ] || wait_for $READY 1
 }
