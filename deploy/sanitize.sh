@@ -58,5 +58,5 @@ t=$(now)
 # threads are ours; the model runs on one thread here (the configs' xnnpack threads = 1).
 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions='$root/deploy/tsan.supp'" \
   ctest --test-dir build-tsan -j2 --output-on-failure \
-  -R '^(LatestSlot\..*|SlotPipeline\..*|ServiceHealth\..*|edge_end_to_end|plc_modbus_tcp|plc_modbus_rtu)$'
+  -R '^(LatestSlot\..*|SlotPipeline\..*|ServiceHealth\..*|ServiceNotifier\..*|edge_end_to_end|plc_modbus_tcp|plc_modbus_rtu)$'
 echo "sanitize: tsan tests $(since "$t") s"
