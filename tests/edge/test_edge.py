@@ -289,7 +289,9 @@ class EdgeTest(unittest.TestCase):
         model = self.dir / "overwritten.dfgap"
         model.write_bytes((ROOT / "model/weights/dfgap-edge-int8.dfgap").read_bytes())
         cfg = self.dir / "overwritten.toml"
-        cfg.write_text(CONFIG.replace("[model]\n", f'[model]\npath = "{model}"\n') +
+        # Free-running results (not latched): each frame's result replaces the previous one.
+        cfg.write_text(CONFIG.replace("[model]\n", f'[model]\npath = "{model}"\n')
+                       .replace("[modbus]\n", "[modbus]\nlatch_results = false\n") +
                        f'[camera]\nsource = "replay:{RECORDING}"\nloop = true\npaced = true\n' + INTRINSICS)
         proc, port, log = self.start_run(cfg)
         try:

@@ -20,7 +20,13 @@ EDGE_WRAP="dfgap-notify-watchdog --watchdog-s $WATCHDOG_S --log /tmp/notify.log 
 edge_board
 edge_config "latch_results = false"
 edge_start
-grep -q "READY=1" /tmp/notify.log || { cat /tmp/notify.log; echo "no READY=1 to the manager"; exit 1; }
+# READY=1 follows the first frame captured, which may come after the READY line; the notifier's
+# own thread sends it.
+limit=$(( $(ms) + 20000 ))
+until grep -q "READY=1" /tmp/notify.log; do
+  [ "$(ms)" -lt "$limit" ] || { cat /tmp/notify.log; echo "no READY=1 to the manager"; exit 1; }
+  sleep 0.2
+done
 expect $ERROR 0
 online=128 missed=16 error=32
 status() { mb -r 10 -c 1 | sed 's/^10=//; s/ $//'; }
