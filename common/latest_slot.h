@@ -12,10 +12,23 @@ template <class T>
 class LatestSlot {
  public:
   LatestSlot() = default;
+  // Every buffer a copy of initial: values that own memory are sized once, here, so that a
+  // put_with that only overwrites them never allocates.
+  explicit LatestSlot(const T& initial) : buffers_{initial, initial, initial} {}
 
   // Writer: copies value into the back buffer and makes it the newest.
   void put(const T& value) {
     buffers_[back_] = value;
+    const uint32_t previous = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel);
+    if (previous & kFresh) replaced_.fetch_add(1, std::memory_order_relaxed);
+    back_ = previous & kIndexMask;
+  }
+
+  // Writer: fill(T&) writes the back buffer in place, then it is the newest. For values too large
+  // to build twice; fill finds whatever that buffer held before (an older value, or initial).
+  template <class F>
+  void put_with(F&& fill) {
+    fill(buffers_[back_]);
     const uint32_t previous = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel);
     if (previous & kFresh) replaced_.fetch_add(1, std::memory_order_relaxed);
     back_ = previous & kIndexMask;

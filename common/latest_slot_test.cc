@@ -1,5 +1,6 @@
 #include "common/latest_slot.h"
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <thread>
@@ -25,6 +26,22 @@ TEST(LatestSlot, ReaderGetsTheNewestAndCountsReplaced) {
   slot.put(5);
   EXPECT_EQ(*v, 3);
   EXPECT_EQ(*slot.take(), 5);
+}
+
+TEST(LatestSlot, PutWithFillsInPlaceFromTheInitialValue) {
+  LatestSlot<std::array<int, 4>> slot(std::array<int, 4>{7, 7, 7, 7});
+  slot.put_with([](std::array<int, 4>& v) {
+    EXPECT_EQ(v[3], 7);  // the buffer as the constructor left it
+    v[0] = 1;
+  });
+  const auto* v = slot.take();
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ((*v)[0], 1);
+  EXPECT_EQ((*v)[1], 7);
+  slot.put_with([](std::array<int, 4>& w) { w[0] = 2; });
+  slot.put_with([](std::array<int, 4>& w) { w[0] = 3; });
+  EXPECT_EQ(slot.replaced(), 1u);
+  EXPECT_EQ((*slot.take())[0], 3);
 }
 
 TEST(LatestSlot, ConcurrentWriterNeverTearsAValue) {

@@ -4,10 +4,17 @@ add_library(dfgap_edge_config toml_reader.cc config.cc)
 target_link_libraries(dfgap_edge_config PUBLIC dfgap_plc dfgap_gpio dfgap_camera dfgap_grasp
                       PRIVATE tomlplusplus::tomlplusplus)
 
+# The status page: cpp-httplib (header-only) in status_server.cc alone; its JPEGs through libjpeg-turbo.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(EDGE_TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+
 add_library(dfgap_edge area_resize.cc log.cc slot_pipeline.cc perception.cc publisher.cc loop.cc results_writer.cc plc_interface.cc
-            service.cc scoring.cc service_health.cc service_notifier.cc)
+            service.cc scoring.cc service_health.cc service_notifier.cc
+            stage_histograms.cc status_feed.cc recent_log.cc jpeg_encoder.cc status_render.cc status_report.cc
+            prometheus_text.cc status_page_html.cc status_server.cc)
 target_link_libraries(dfgap_edge PUBLIC dfgap_edge_config dfgap_engine_graph dfgap_part_record dfgap_eval
-                      dfgap_overlay spdlog::spdlog PRIVATE PkgConfig::LIBSYSTEMD)
+                      dfgap_overlay spdlog::spdlog PRIVATE PkgConfig::LIBSYSTEMD PkgConfig::HTTPLIB
+                      PkgConfig::EDGE_TURBOJPEG)
 
 add_executable(dfgap-edge edge_main.cc run_command.cc replay_command.cc record_command.cc check_config_command.cc
                command_setup.cc)

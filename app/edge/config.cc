@@ -1,5 +1,7 @@
 #include "app/edge/config.h"
 
+#include <arpa/inet.h>
+
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -178,6 +180,16 @@ void read_log(TomlSection s, LogConfig& l) {
   s.finish();
 }
 
+void read_status_page(TomlSection s, StatusPageConfig& p) {
+  s.boolean("enabled", p.enabled);
+  s.string("bind", p.bind_address);
+  in_addr address{};
+  if (::inet_pton(AF_INET, p.bind_address.c_str(), &address) != 1)
+    s.fail("bind", "\"" + p.bind_address + "\" is not an IPv4 address (127.0.0.1: this machine only; 0.0.0.0: every interface)");
+  s.integer("port", 0, 65535, p.port);
+  s.finish();
+}
+
 }  // namespace
 
 EdgeConfig default_config() { return EdgeConfig{}; }
@@ -203,6 +215,7 @@ Result<EdgeConfig> parse_config(std::string_view text, const std::string& name) 
   read_output(top.section("output"), c.output);
   read_record(top.section("record"), c.record);
   read_log(top.section("log"), c.log);
+  read_status_page(top.section("status_page"), c.status_page);
   top.finish();
   if (c.trigger.mode == TriggerMode::kGpio && (c.gpio.chip.empty() || c.gpio.trigger.name.empty()))
     top.section("trigger").fail("mode", "\"gpio\" needs gpio.chip and gpio.trigger_line");

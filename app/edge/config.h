@@ -65,6 +65,14 @@ struct LogConfig {
   int repeat_interval_s = 10;             // a repeated event is logged once per this, with its count
 };
 
+// The read-only status page and /metrics (status_server.h). Off by default; when on, bound to the
+// loopback unless bind says otherwise: the page shows the camera's picture to whoever reaches it.
+struct StatusPageConfig {
+  bool enabled = false;
+  std::string bind_address = "127.0.0.1";  // IPv4
+  int port = 8080;                         // 0: any free port (logged)
+};
+
 struct EdgeConfig {
   ModelConfig model;
   CameraConfig camera;
@@ -76,6 +84,7 @@ struct EdgeConfig {
   OutputConfig output;
   RecordConfig record;
   LogConfig log;
+  StatusPageConfig status_page;
 };
 
 // Defaults as documented; the model path and other relative paths are taken as they are (from

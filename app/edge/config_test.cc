@@ -93,6 +93,31 @@ TEST(EdgeConfig, ShippedExampleIsTheDefaults) {
   EXPECT_EQ(c->log.level, d.log.level);
   EXPECT_EQ(c->log.stats_interval_s, d.log.stats_interval_s);
   EXPECT_EQ(c->log.repeat_interval_s, d.log.repeat_interval_s);
+  EXPECT_EQ(c->status_page.enabled, d.status_page.enabled);
+  EXPECT_EQ(c->status_page.bind_address, d.status_page.bind_address);
+  EXPECT_EQ(c->status_page.port, d.status_page.port);
+}
+
+// Installed as it ships, the page is off and would listen on the loopback only.
+TEST(EdgeConfig, StatusPageIsOffAndOnTheLoopbackByDefault) {
+  const EdgeConfig d = default_config();
+  EXPECT_FALSE(d.status_page.enabled);
+  EXPECT_EQ(d.status_page.bind_address, "127.0.0.1");
+}
+
+TEST(EdgeConfig, StatusPageSectionIsRead) {
+  Result<EdgeConfig> c = parse_config("[status_page]\nenabled = true\nbind = \"0.0.0.0\"\nport = 0\n", "t.toml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_TRUE(c->status_page.enabled);
+  EXPECT_EQ(c->status_page.bind_address, "0.0.0.0");
+  EXPECT_EQ(c->status_page.port, 0);
+  Result<EdgeConfig> bad = parse_config("[status_page]\nbind = \"localhost\"\nport = 70000\ncolour = 1\n", "t.toml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("t.toml:2"), std::string::npos) << bad.error().message;
+  EXPECT_NE(bad.error().message.find("status_page.bind"), std::string::npos) << bad.error().message;
+  EXPECT_NE(bad.error().message.find("not an IPv4 address"), std::string::npos) << bad.error().message;
+  EXPECT_NE(bad.error().message.find("status_page.port"), std::string::npos) << bad.error().message;
+  EXPECT_NE(bad.error().message.find("status_page.colour"), std::string::npos) << bad.error().message;
 }
 
 TEST(EdgeConfig, ValuesAreRead) {

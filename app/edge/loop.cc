@@ -57,6 +57,11 @@ LoopProgress EdgeLoop::progress(int last_frame_parts) const {
   p.captured = captured_;
   p.processed = processed_;
   p.inference_passes = inference_passes_;
+  p.published = published_;
+  p.dropped = pipeline_.dropped() + source_dropped_ + source_skipped_;
+  p.failed = failed_;
+  p.triggers = triggers_;
+  p.trigger_timeouts = trigger_timeouts_;
   p.parts = parts_;
   p.last_frame_parts = last_frame_parts;
   p.camera_lost = camera_lost_;

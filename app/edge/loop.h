@@ -52,6 +52,11 @@ struct LoopProgress {
   uint64_t captured = 0;          // frames from the source
   uint64_t processed = 0;         // through the model
   uint64_t inference_passes = 0;  // model runs (failed ones too) and trigger waits that came back empty
+  uint64_t published = 0;
+  uint64_t dropped = 0;           // as LoopCounters::dropped
+  uint64_t failed = 0;
+  uint64_t triggers = 0;
+  uint64_t trigger_timeouts = 0;
   uint64_t parts = 0;
   int last_frame_parts = 0;       // parts in the frame published last
   bool camera_lost = false;       // the source reported the camera lost and has not delivered since
