@@ -1,6 +1,6 @@
 #pragma once
 // Counts heap calls (malloc, calloc, realloc, free and the aligned allocators, so operator new
-// and every C library too, on every thread) in a window, for tests that prove a path allocates
+// and every C library too, on every thread but those marked exempt) in a window, for tests that prove a path allocates
 // nothing. A free counts too: in a loop it means an allocation somewhere. Not counted: mmap or
 // brk called directly, and the stack. It defines malloc itself: include it
 // in exactly one file of a test binary, never in a library. Under Address- or ThreadSanitizer (which own
@@ -24,8 +24,11 @@ namespace dfgap::malloc_counter {
 inline constexpr bool kAvailable = DFGAP_MALLOC_COUNTER;
 inline std::atomic<bool> counting{false};
 inline std::atomic<long> allocations{0};
+// Set on a thread whose heap calls are not the code under test's (a status page's HTTP threads
+// beside the frame loop, a test's own client): they are not counted.
+inline thread_local bool exempt = false;
 inline void count() {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+  if (counting.load(std::memory_order_relaxed) && !exempt) allocations.fetch_add(1, std::memory_order_relaxed);
 }
 // Allocations (from any thread) while f runs.
 template <class F>

@@ -32,7 +32,7 @@ set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
 
 # Its own binary: it replaces malloc for the whole process to count allocations.
 dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
-target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge)
+target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge PkgConfig::HTTPLIB)
 
 dfgap_test(edge_area_resize_test area_resize_test.cc)
 target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)

@@ -32,6 +32,8 @@ struct ReplayArgs {
   bool overlays = true;
   bool modbus = true;
   std::optional<int> modbus_port;             // replaces modbus.port
+  std::optional<int> status_port;             // enables the status page on this port (0: any free)
+  bool hold = false;                          // the status page stays up after the last frame, until a stop signal
 };
 int replay_command(const ReplayArgs& args);
 

@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
 
   ReplayArgs replay_args;
   std::string names;
-  int port = -1;
+  int port = -1, status_port = -1;
+  bool hold = false;
   bool no_overlays = false, no_modbus = false;
   CLI::App* replay = app.add_subcommand(
       "replay", "Recorded frames through the loop: predictions (JSON Lines), overlays, Modbus; a summary");
@@ -29,6 +30,10 @@ int main(int argc, char** argv) {
   replay->add_option("--gt", replay_args.gt, "Also score against this split's ground truth (repeatable)");
   replay->add_option("--names", names, "A recording's view names, one a line, in frame order");
   replay->add_option("--modbus-port", port, "Replaces modbus.port (0: any free port, logged)");
+  replay->add_option("--status-port", status_port,
+                     "Serve the status page and /metrics on this port (0: any free port, logged), bound as "
+                     "status_page.bind says (default 127.0.0.1)");
+  replay->add_flag("--hold", hold, "Keep the status page up after the last frame, until SIGINT / SIGTERM");
   replay->add_flag("--no-overlays", no_overlays, "No overlay PNGs");
   replay->add_flag("--no-modbus", no_modbus, "No Modbus servers (the register map is still filled)");
 
@@ -54,6 +59,8 @@ int main(int argc, char** argv) {
     replay_args.overlays = !no_overlays;
     replay_args.modbus = !no_modbus;
     if (port >= 0) replay_args.modbus_port = port;
+    if (status_port >= 0) replay_args.status_port = status_port;
+    replay_args.hold = hold;
     return replay_command(replay_args);
   }
   if (*record) return record_command(record_args);

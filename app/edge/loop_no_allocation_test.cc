@@ -4,7 +4,10 @@
 // three threads. PNG frames are not used: OpenCV's decoder allocates per image. Counted with
 // common/malloc_counter.h over every thread, from the end of a warm-up frame to the end of
 // kCounted further frames. The service's health check runs on every pass too, sending its
-// keep-alives and status lines to a real notify socket.
+// keep-alives and status lines to a real notify socket, and the status page is attached: its
+// feed takes every frame on the publishing thread while a client polls the page's frame and
+// status over HTTP. The page's own threads (and the client's) allocate, by design, and are
+// marked exempt; the loop's three threads must still make no heap call.
 #include <sys/socket.h>
 #include <sys/un.h>
 
@@ -24,10 +27,15 @@
 #include "app/edge/service.h"
 #include "app/edge/service_health.h"
 #include "app/edge/service_notifier.h"
+#include "app/edge/status_feed.h"
+#include "app/edge/status_server.h"
 #include "common/unique_fd.h"
 #include "common/malloc_counter.h"
 #include "hal/camera/recorder.h"
 #include "hal/camera/replay_source.h"
+
+// Last: it brings in <resolv.h>, whose _res macro breaks Eigen's headers included after it.
+#include <httplib.h>
 
 namespace dfgap::edge {
 namespace {
@@ -131,17 +139,48 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
       keepalives += std::strncmp(message, "WATCHDOG=1\n", 11) == 0;
     }
   });
+  StatusFeed feed(320, 320, config.model.max_parts);
+  StatusPageConfig page_config;
+  page_config.enabled = true;
+  page_config.port = 0;
+  StatusSources sources;
+  sources.feed = &feed;
+  sources.plc = plc->get();
+  sources.keepalives = [&health] { return health.keepalives(); };
+  sources.mode = "test";
+  sources.intrinsics = k;
+  // Without the exemption the page's threads make millions of heap calls here: the count sees them.
+  auto page = StatusServer::start(page_config, sources, [] { malloc_counter::exempt = true; });
+  ASSERT_TRUE(page.ok()) << page.error().message;
+  // A browser's requests: the page's status and its newest frame, as fast as they are answered.
+  std::atomic<bool> polling{true};
+  std::atomic<int> jpegs{0}, statuses{0};
+  std::thread browser([&, port = (*page)->port()] {
+    malloc_counter::exempt = true;
+    httplib::Client client("127.0.0.1", port);
+    while (polling) {
+      if (auto res = client.Get("/status.json"); res && res->status == 200) ++statuses;
+      if (auto res = client.Get("/frame.jpg"); res && res->status == 200 && res->body.size() > 2 &&
+                                               uint8_t(res->body[0]) == 0xFF && uint8_t(res->body[1]) == 0xD8)
+        ++jpegs;
+    }
+  });
+  std::atomic<int> jpegs_at_start{0}, jpegs_at_end{0};
+
   std::atomic<uint64_t> keepalives_at_start{0}, keepalives_at_end{0};
   std::atomic<int> frames{0}, parts{0}, posed{0};
   EdgeLoop loop(lo, **src, **converter, **perception, publisher, **plc, nullptr, [&](const FrameResult& r) {
+    feed.on_frame(r, publisher.last(), monotonic_ns());
     const int n = ++frames;
     if (n == kWarmup) {
       keepalives_at_start = health.keepalives();
+      jpegs_at_start = jpegs.load();
       malloc_counter::allocations = 0;
       malloc_counter::counting = true;
     } else if (n == kWarmup + kCounted) {
       malloc_counter::counting = false;
       keepalives_at_end = health.keepalives();
+      jpegs_at_end = jpegs.load();
       stop = true;
     }
     if (n > kWarmup && n <= kWarmup + kCounted) {
@@ -149,9 +188,18 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
       for (int i = 0; i < r.count; ++i) posed += r.parts[size_t(i)].has_pose;
     }
   });
-  loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });
+  loop.set_pass_hook([&](const LoopProgress& p) {
+    health.on_pass(p, monotonic_ns());
+    feed.on_pass(p);
+  });
   ASSERT_TRUE(loop.run(stop).ok());
   malloc_counter::counting = false;
+  polling = false;
+  browser.join();
+  page->reset();
+  EXPECT_GE(jpegs_at_end - jpegs_at_start, 2) << "the page's frames fetched while counting";
+  EXPECT_GT(statuses.load(), 0);
+  EXPECT_EQ(feed.counters().published, uint64_t(frames.load()));
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
   reading = false;
   reader.join();

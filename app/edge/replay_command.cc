@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -16,6 +17,8 @@
 #include "app/edge/service.h"
 #include "app/edge/clock.h"
 #include "app/edge/scoring.h"
+#include "app/edge/status_feed.h"
+#include "app/edge/status_server.h"
 #include "hal/camera/replay_source.h"
 #include "hal/camera/rgb_conversion.h"
 
@@ -69,6 +72,18 @@ int replay_command(const ReplayArgs& args) {
   if (!args.model.empty()) config.model.path = args.model;
   if (args.modbus_port) config.modbus.tcp.port = static_cast<uint16_t>(*args.modbus_port);
   if (!args.modbus) config.modbus.rtu.device.clear();
+  if (args.status_port) {
+    if (*args.status_port < 0 || *args.status_port > 65535) {
+      spdlog::error("replay: --status-port {} is not within 0..65535", *args.status_port);
+      return 2;
+    }
+    config.status_page.enabled = true;
+    config.status_page.port = *args.status_port;
+  }
+  if (args.hold && !config.status_page.enabled) {
+    spdlog::error("replay: --hold keeps the status page up, but it is not enabled (--status-port, or status_page.enabled)");
+    return 2;
+  }
 
   std::vector<ReplayInput> inputs;
   std::vector<std::filesystem::path> gt = args.gt;
@@ -153,6 +168,31 @@ int replay_command(const ReplayArgs& args) {
 
   std::atomic<bool> stop{false};
   install_stop_signals(stop);
+  std::unique_ptr<StatusFeed> feed;
+  std::shared_ptr<RecentLog> recent_log;
+  std::unique_ptr<StatusServer> page;
+  if (config.status_page.enabled) {
+    feed = std::make_unique<StatusFeed>(int(format.width), int(format.height), config.model.max_parts);
+    recent_log = attach_recent_log();
+    StatusSources sources;
+    sources.feed = feed.get();
+    sources.plc = &hs;
+    sources.tcp = (*plc)->tcp.get();
+    sources.rtu = (*plc)->rtu.get();
+    sources.rtu_device = config.modbus.rtu.device;
+    sources.log = recent_log.get();
+    sources.mode = "replay";
+    for (const auto& in : inputs) sources.camera += (sources.camera.empty() ? "" : ", ") + in.path.string();
+    sources.model = config.model.path.string();
+    sources.intrinsics = intrinsics;
+    auto started = StatusServer::start(config.status_page, std::move(sources));
+    if (!started) {
+      spdlog::error("{}", started.error().message);
+      return 2;
+    }
+    page = std::move(*started);
+    spdlog::info("status page: {} (read-only; /metrics for Prometheus)", page->url());
+  }
   std::vector<int64_t> latencies;
   LoopCounters total;
   size_t ordinal = 0;
@@ -165,7 +205,9 @@ int replay_command(const ReplayArgs& args) {
     lo.recorded_timestamps = true;
     lo.latency_window = in.source->frame_count() + 1;
     camera::ReplaySource& src = *in.source;
+    if (feed) feed->next_loop();
     EdgeLoop loop(lo, src, **converter, **perception, publisher, hs, nullptr, [&](const FrameResult& r) {
+      if (feed) feed->on_frame(r, publisher.last(), monotonic_ns());
       std::string name = src.image_name(r.sequence);
       if (name.empty()) name = ordinal < names.size() ? names[ordinal] : "frame-" + std::to_string(r.sequence);
       ++ordinal;
@@ -173,6 +215,7 @@ int replay_command(const ReplayArgs& args) {
       if (args.overlays)
         if (Status s = write_overlay(args.out / "overlays", name, r, intrinsics); !s && sink_error.ok()) sink_error = s;
     });
+    if (feed) loop.set_pass_hook([&](const LoopProgress& p) { feed->on_pass(p); });
     if (Status s = loop.run(stop); !s) {
       spdlog::error("{}", s.error().message);
       return 1;
@@ -206,6 +249,11 @@ int replay_command(const ReplayArgs& args) {
               static_cast<unsigned long long>(total.failed), lat.median_ms, lat.p99_ms, score.c_str(),
               results.string().c_str());
   std::fflush(stdout);
+  if (feed) feed->set_ended();
+  if (page && args.hold && !stop) {
+    spdlog::info("replay done; the status page stays up at {} until SIGINT / SIGTERM", page->url());
+    while (!stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   return total.failed ? 1 : 0;
 }
 

@@ -15,6 +15,8 @@
 #include "app/edge/service.h"
 #include "app/edge/service_health.h"
 #include "app/edge/service_notifier.h"
+#include "app/edge/status_feed.h"
+#include "app/edge/status_server.h"
 #include "hal/camera/open_source.h"
 #include "hal/camera/rgb_conversion.h"
 
@@ -80,9 +82,16 @@ int run_command(const CommonArgs& common) {
     writer = std::move(*w);
   }
   Publisher publisher(hs, config.grasp, base_from_camera(config), monotonic_ns());
+  // The status page's feed: its frame copy is preallocated here, at the camera's size.
+  std::unique_ptr<StatusFeed> feed;
+  if (config.status_page.enabled)
+    feed = std::make_unique<StatusFeed>(int(format.width), int(format.height), config.model.max_parts);
+  const bool files = writer || !config.output.overlays.empty();
   ResultSink sink;
-  if (writer || !config.output.overlays.empty())
-    sink = [&](const FrameResult& r) {
+  if (files || feed)
+    sink = [&, files](const FrameResult& r) {
+      if (feed) feed->on_frame(r, publisher.last(), monotonic_ns());
+      if (!files) return;
       const std::string name = "frame-" + std::to_string(r.sequence);
       if (writer)
         if (Status s = writer->write(name, r); !s) spdlog::error("{}", s.error().message);
@@ -100,7 +109,31 @@ int run_command(const CommonArgs& common) {
                                      .trigger_input_failed = [gpio] { return gpio && gpio->trigger_failed(); },
                                      .heartbeat_ms = config.modbus.handshake.heartbeat_ms},
                        stop);
-  loop.set_pass_hook([&](const LoopProgress& p) { health.on_pass(p, monotonic_ns()); });
+  loop.set_pass_hook([&](const LoopProgress& p) {
+    health.on_pass(p, monotonic_ns());
+    if (feed) feed->on_pass(p);
+  });
+  std::shared_ptr<RecentLog> recent_log;
+  std::unique_ptr<StatusServer> page;
+  if (feed) {
+    recent_log = attach_recent_log();
+    StatusSources sources;
+    sources.feed = feed.get();
+    sources.plc = &hs;
+    sources.tcp = (*plc)->tcp.get();
+    sources.rtu = (*plc)->rtu.get();
+    sources.rtu_device = config.modbus.rtu.device;
+    if (notifier.keepalive_interval_ns() > 0) sources.keepalives = [&health] { return health.keepalives(); };
+    sources.log = recent_log.get();
+    sources.mode = "run";
+    sources.camera = (*source)->description();
+    sources.model = config.model.path.string();
+    sources.intrinsics = intrinsics;
+    auto started = StatusServer::start(config.status_page, std::move(sources));
+    if (!started) return refuse(started.error().message, plc::ErrorCode::kConfig);
+    page = std::move(*started);
+    spdlog::info("status page: {} (read-only; /metrics for Prometheus)", page->url());
+  }
   status("waiting for the first frame from the camera " + (*source)->description());
   hs.set_online(true);
   spdlog::info("online: trigger {}", config.trigger.mode == TriggerMode::kFreeRun ? "free-run"

@@ -15,7 +15,8 @@ header { background: #1d2330; color: #fff; padding: 8px 16px; display: flex; gap
 header h1 { font-size: 18px; margin: 0; }
 .badge { padding: 2px 8px; border-radius: 4px; background: #596275; }
 .badge.ok { background: #1e8e3e; } .badge.bad { background: #c5221f; } .badge.warn { background: #b06000; }
-main { display: grid; grid-template-columns: minmax(320px, 660px) 1fr; gap: 16px; padding: 16px; }
+main { display: grid; grid-template-columns: minmax(320px, 640px) minmax(0, 1fr); gap: 16px; padding: 16px; }
+section.wide { overflow-x: auto; }
 section { background: #fff; border-radius: 6px; padding: 12px; box-shadow: 0 1px 2px rgba(0,0,0,.12); }
 h2 { font-size: 15px; margin: 0 0 8px; }
 #frame { width: 100%; image-rendering: pixelated; background: #000; min-height: 120px; display: block; }
@@ -48,7 +49,7 @@ th:first-child, td:first-child, td.l, th.l { text-align: left; }
     </section>
   </div>
   <div>
-    <section>
+    <section class="wide">
       <h2>Parts <span id="part-count" class="muted"></span></h2>
       <table id="parts">
         <thead><tr><th class="l">#</th><th class="l">class</th><th>score</th><th>&sigma;rot&nbsp;deg</th><th>&sigma;t&nbsp;mm</th>

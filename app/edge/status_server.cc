@@ -7,13 +7,14 @@
 #include <thread>
 #include <vector>
 
-#include <httplib.h>
-
 #include "app/edge/clock.h"
 #include "app/edge/prometheus_text.h"
 #include "app/edge/status_page_html.h"
 #include "app/edge/status_render.h"
 #include "app/edge/status_report.h"
+
+// Last: it brings in <resolv.h>, whose _res macro breaks Eigen's headers included after it.
+#include <httplib.h>
 
 namespace dfgap::edge {
 namespace {
