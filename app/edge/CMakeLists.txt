@@ -34,6 +34,10 @@ set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
 dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
 target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge PkgConfig::HTTPLIB)
 
+# The status page's parts and its server through a real HTTP client; its own binary (malloc_counter.h).
+dfgap_test(edge_status_server_test status_server_test.cc)
+target_link_libraries(edge_status_server_test PRIVATE dfgap_edge PkgConfig::HTTPLIB PkgConfig::EDGE_TURBOJPEG)
+
 dfgap_test(edge_area_resize_test area_resize_test.cc)
 target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
 

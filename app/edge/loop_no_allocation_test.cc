@@ -152,7 +152,7 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
   // Without the exemption the page's threads make millions of heap calls here: the count sees them.
   auto page = StatusServer::start(page_config, sources, [] { malloc_counter::exempt = true; });
   ASSERT_TRUE(page.ok()) << page.error().message;
-  // A browser's requests: the page's status and its newest frame, as fast as they are answered.
+  // A browser's requests: the page's status and its newest frame, every 20 ms.
   std::atomic<bool> polling{true};
   std::atomic<int> jpegs{0}, statuses{0};
   std::thread browser([&, port = (*page)->port()] {
@@ -163,6 +163,7 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
       if (auto res = client.Get("/frame.jpg"); res && res->status == 200 && res->body.size() > 2 &&
                                                uint8_t(res->body[0]) == 0xFF && uint8_t(res->body[1]) == 0xD8)
         ++jpegs;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // 25 times the page's own rate
     }
   });
   std::atomic<int> jpegs_at_start{0}, jpegs_at_end{0};

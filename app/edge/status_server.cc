@@ -218,6 +218,12 @@ Result<std::unique_ptr<StatusServer>> StatusServer::start(const StatusPageConfig
   auto impl = std::make_unique<Impl>(config, std::move(sources), std::move(thread_init), std::move(*renderer));
   Impl& s = *impl;
   s.routes();
+  // SO_REUSEADDR (a restart binds again at once) but not httplib's default SO_REUSEPORT, with
+  // which a second service on the same port would bind too and take half the connections.
+  s.http.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   s.http.new_task_queue = [&s] { return new WorkerPool(kWorkers, s.thread_init); };
   s.http.set_keep_alive_timeout(2);
   s.http.set_read_timeout(5);
