@@ -30,6 +30,13 @@ add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
 set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
   ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
+# The status page in headless Chromium against a held replay and a running loop, /metrics parsed by
+# prometheus_client, the Modbus counter moved by pymodbus (tests/edge/test_status_page.py).
+add_test(NAME edge_status_page COMMAND /usr/bin/python3 -m unittest -v test_status_page
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
+set_tests_properties(edge_status_page PROPERTIES TIMEOUT 900
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+
 # Its own binary: it replaces malloc for the whole process to count allocations.
 dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
 target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge PkgConfig::HTTPLIB)
