@@ -51,7 +51,7 @@ target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
 # The loop's overhead beyond inference as a ratio of the frame time (Google Benchmark; a tool,
 # not a timed test): build/app/edge/dfgap-edge-bench [--frames N] [--threads T].
 add_executable(dfgap-edge-bench loop_benchmark.cc)
-target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark)
+target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark PkgConfig::HTTPLIB)
 
 dfgap_test(edge_slot_pipeline_test slot_pipeline_test.cc log_test.cc)
 target_link_libraries(edge_slot_pipeline_test PRIVATE dfgap_edge)

@@ -5,13 +5,20 @@
 // it the model (preprocess + segmentation + pose, timed inside Perception::run) does not explain.
 // Capture (conversion) and publishing run on their own threads; their per-frame times are
 // reported as fractions of the frame time too. Model alone: Perception::run in a tight loop.
+// LoopWithPage: the same with the status page attached (its feed on the publishing thread, its
+// renderer drawing and encoding every new frame) and a browser's requests (status.json twice a
+// second, frame.jpg for each new frame, as the page's script does); the page's cost is its
+// overhead ratio minus Loop's, printed at the end (issue #20: 1 % or less).
 //
 //   build/app/edge/dfgap-edge-bench [--frames N] [--threads T] [benchmark flags]
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <thread>
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
@@ -22,13 +29,19 @@
 #include "app/edge/clock.h"
 #include "app/edge/loop.h"
 #include "app/edge/service.h"
+#include "app/edge/status_feed.h"
+#include "app/edge/status_server.h"
 #include "hal/camera/recorder.h"
 #include "hal/camera/replay_source.h"
+
+// Last: it brings in <resolv.h>, whose _res macro breaks Eigen's headers included after it.
+#include <httplib.h>
 
 namespace dfgap::edge {
 namespace {
 
 int g_frames = 8, g_threads = 1;
+double g_overhead[2][2] = {{-1, -1}, {-1, -1}};  // [paced][page]: the Loop runs' overhead ratios
 
 std::filesystem::path source_dir() {
   const char* d = std::getenv("DFGAP_SOURCE_DIR");
@@ -77,7 +90,7 @@ void BM_ModelOnly(benchmark::State& state) {
   state.counters["model_ms"] = model_ns / double(state.iterations()) / 1e6;
 }
 
-void BM_Loop(benchmark::State& state) {
+void run_loop(benchmark::State& state, bool with_page) {
   cv::setNumThreads(0);
   const auto dir = std::filesystem::temp_directory_path() / ("dfgap-edge-bench-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
@@ -106,7 +119,41 @@ void BM_Loop(benchmark::State& state) {
   if (!plc || !converter) return state.SkipWithError("set-up");
   (*plc)->set_online(true);
   Publisher publisher(**plc, config.grasp, base_from_camera(config), 0);
-  double frame_ms = 0, model_ms = 0, capture_ms = 0, publish_ms = 0, frames = 0;
+  std::unique_ptr<StatusFeed> feed;
+  std::unique_ptr<StatusServer> page;
+  std::atomic<bool> browsing{true};
+  std::atomic<int> jpegs{0};
+  std::thread browser;
+  if (with_page) {
+    feed = std::make_unique<StatusFeed>(320, 320, config.model.max_parts);
+    StatusPageConfig pc;
+    pc.enabled = true;
+    pc.port = 0;
+    StatusSources sources;
+    sources.feed = feed.get();
+    sources.plc = plc->get();
+    sources.mode = "bench";
+    sources.intrinsics = kIntrinsics;
+    auto started = StatusServer::start(pc, sources);
+    if (!started) return state.SkipWithError(started.error().message.c_str());
+    page = std::move(*started);
+    browser = std::thread([&, port = page->port()] {
+      httplib::Client client("127.0.0.1", port);
+      uint64_t shown = 0;
+      while (browsing) {
+        if (auto res = client.Get("/status.json"); res && res->status == 200) {
+          const size_t at = res->body.find("\"id\":");
+          const uint64_t id = at == std::string::npos ? 0 : std::strtoull(res->body.c_str() + at + 5, nullptr, 10);
+          if (id != shown && client.Get("/frame.jpg")) {
+            shown = id;
+            ++jpegs;
+          }
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      }
+    });
+  }
+  double frame_ms = 0, model_ms = 0, capture_ms = 0, publish_ms = 0, feed_ms = 0, frames = 0;
   for (auto _ : state) {
     camera::ReplayConfig rc;
     rc.path = dir;
@@ -116,11 +163,16 @@ void BM_Loop(benchmark::State& state) {
     if (!src) return state.SkipWithError(src.error().message.c_str());
     std::atomic<bool> stop{false};
     std::atomic<int> seen{0};
-    double model = 0, capture = 0, publish = 0;
+    double model = 0, capture = 0, publish = 0, fed = 0;
     int64_t t_first = 0, t_last = 0;
     // The first frame warms up (first-run page faults, XNNPACK's first setup): timed from its end.
     EdgeLoop loop(loop_options(config), **src, **converter, **perception, publisher, **plc, nullptr,
                   [&](const FrameResult& r) {
+                    if (feed) {
+                      const int64_t t0 = monotonic_ns();
+                      feed->on_frame(r, publisher.last(), t0);
+                      if (seen > 0) fed += double(monotonic_ns() - t0);
+                    }
                     const int n = ++seen;
                     if (n == 1) {
                       t_first = monotonic_ns();
@@ -132,6 +184,7 @@ void BM_Loop(benchmark::State& state) {
                     t_last = monotonic_ns();
                     if (n == g_frames + 1) stop = true;
                   });
+    if (feed) loop.set_pass_hook([&](const LoopProgress& p) { feed->on_pass(p); });
     if (!loop.run(stop).ok()) return state.SkipWithError("loop");
     const int n = std::min(seen.load(), g_frames + 1) - 1;
     state.SetIterationTime(double(t_last - t_first) / 1e9);
@@ -139,8 +192,12 @@ void BM_Loop(benchmark::State& state) {
     model_ms += model / 1e6 / n;
     capture_ms += capture / 1e6 / n;
     publish_ms += publish / 1e6 / n;
+    feed_ms += fed / 1e6 / n;
     frames += n;
   }
+  browsing = false;
+  if (browser.joinable()) browser.join();
+  page.reset();
   const double it = double(state.iterations());
   state.counters["frames"] = frames;
   state.counters["frame_ms"] = frame_ms / it;
@@ -148,8 +205,16 @@ void BM_Loop(benchmark::State& state) {
   state.counters["overhead_ratio"] = 1.0 - model_ms / frame_ms;
   state.counters["capture_ratio"] = capture_ms / frame_ms;
   state.counters["publish_ratio"] = publish_ms / frame_ms;
+  if (with_page) {
+    state.counters["feed_ratio"] = feed_ms / frame_ms;  // the hand-off on the publishing thread
+    state.counters["jpegs_fetched"] = jpegs.load();
+  }
+  g_overhead[state.range(0) != 0][with_page] = 1.0 - model_ms / frame_ms;
   std::filesystem::remove_all(dir);
 }
+
+void BM_Loop(benchmark::State& state) { run_loop(state, false); }
+void BM_LoopWithPage(benchmark::State& state) { run_loop(state, true); }
 
 }  // namespace
 }  // namespace dfgap::edge
@@ -168,8 +233,17 @@ int main(int argc, char** argv) {
   // paced like a camera, 30 frames a second (the last frame of the loop runs straight into the first).
   benchmark::RegisterBenchmark("Loop", dfgap::edge::BM_Loop)->Unit(benchmark::kMillisecond)->UseManualTime()
       ->Iterations(1)->Arg(0)->Arg(1);
+  benchmark::RegisterBenchmark("LoopWithPage", dfgap::edge::BM_LoopWithPage)->Unit(benchmark::kMillisecond)
+      ->UseManualTime()->Iterations(1)->Arg(0)->Arg(1);
   benchmark::Initialize(&n, rest.data());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  for (int paced = 0; paced < 2; ++paced) {
+    const double without = dfgap::edge::g_overhead[paced][0], with = dfgap::edge::g_overhead[paced][1];
+    if (without < 0 || with < 0) continue;
+    std::printf("status page with a browser attached, %s: overhead beyond inference %.2f %% with the page, %.2f %% "
+                "without; the page's share of the frame time %.2f %% (goal: 1 %% or less)\n",
+                paced ? "paced at 30 fps" : "replay unpaced", 100 * with, 100 * without, 100 * (with - without));
+  }
   return 0;
 }
