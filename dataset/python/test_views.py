@@ -498,6 +498,32 @@ class StatsTest(unittest.TestCase):
         self.assertEqual(sum(counts.values()), sum(len(dd.read_parts(Path(FIXTURE), n)) for n in dd.list_views(Path(FIXTURE))))
         self.assertEqual(stats.main(["stats"]), 2)
 
+    def test_any_split_folder_by_any_name(self):
+        import contextlib
+        import io
+
+        from dfgap_dataset import stats
+
+        def table(path):
+            out, err = io.StringIO(), io.StringIO()
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                rc = stats.main(["stats", str(path)])
+            return rc, [line.split("|")[1].strip() for line in out.getvalue().splitlines()[2:]], err.getvalue()
+
+        views, _ = stats.split_counts(Path(FIXTURE))
+        rc, rows, _ = table(FIXTURE)  # a split itself: one row, named by its folder
+        self.assertEqual((rc, rows), (0, [Path(FIXTURE).name]))
+        with tempfile.TemporaryDirectory() as tmp:
+            root = Path(tmp)
+            for name in ("calibration", "test-gripper", "val"):
+                (root / name).symlink_to(Path(FIXTURE).resolve(), target_is_directory=True)
+            (root / "notes").mkdir()
+            rc, rows, _ = table(root)
+            self.assertEqual((rc, rows), (0, ["val", "calibration", "test-gripper"]))
+            rc, rows, err = table(root / "notes")
+            self.assertEqual(rc, 1)
+            self.assertIn("neither a split", err)
+
 
 EVAL_BIN = os.environ.get("DFGAP_EVAL", "")
 
