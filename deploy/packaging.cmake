@@ -47,6 +47,11 @@ install(FILES ${CMAKE_SOURCE_DIR}/deploy/debian/60-dfgap-edge-gpio.rules DESTINA
 execute_process(COMMAND gzip -9nc ${CMAKE_SOURCE_DIR}/deploy/debian/changelog
                 OUTPUT_FILE ${CMAKE_BINARY_DIR}/deploy/changelog.gz COMMAND_ERROR_IS_FATAL ANY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/deploy/debian/changelog)
+# The manual page, compressed as Debian's policy asks (gzip -9n).
+execute_process(COMMAND gzip -9nc ${CMAKE_SOURCE_DIR}/deploy/debian/dfgap-edge.1
+                OUTPUT_FILE ${CMAKE_BINARY_DIR}/deploy/dfgap-edge.1.gz COMMAND_ERROR_IS_FATAL ANY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/deploy/debian/dfgap-edge.1)
+install(FILES ${CMAKE_BINARY_DIR}/deploy/dfgap-edge.1.gz DESTINATION share/man/man1 COMPONENT service)
 install(FILES ${CMAKE_SOURCE_DIR}/docs/deployment.md ${CMAKE_SOURCE_DIR}/deploy/debian/copyright
               ${CMAKE_BINARY_DIR}/deploy/changelog.gz
         DESTINATION share/doc/dfgap-edge COMPONENT service)

@@ -21,6 +21,7 @@ FILES = {
     "./usr/share/doc/dfgap-edge/deployment.md",
     "./usr/share/doc/dfgap-edge/copyright",
     "./usr/share/doc/dfgap-edge/changelog.gz",
+    "./usr/share/man/man1/dfgap-edge.1.gz",
 }
 
 
@@ -85,6 +86,8 @@ class PackageTest(unittest.TestCase):
         tags = [line for line in (r.stdout + r.stderr).splitlines() if re.match(r"^[EWI]: ", line)]
         print("lintian:", *tags, sep="\n  ")
         self.assertEqual([t for t in tags if t.startswith("E: ")], [])
+        # The manual page is there and man reads it without complaint.
+        self.assertEqual([t for t in tags if "manual-page" in t or "manpage" in t], [])
 
     def test_unpacked_binary_runs_the_installed_configuration_and_model(self):
         root = self.dir / "root"
@@ -94,6 +97,7 @@ class PackageTest(unittest.TestCase):
         out = run(edge, "check-config", installed)
         self.assertIn("model /usr/share/dfgap-edge/dfgap-edge-int8.dfgap", out)
         self.assertIn("modbus tcp 502", out)
+        self.assertIn("status page off", out)  # as installed: no HTTP server until it is turned on
         # The installed configuration with the unpacked root standing in for /.
         cfg = self.dir / "unpacked.toml"
         cfg.write_text(installed.read_text().replace('"/usr/share/', f'"{root}/usr/share/'))
