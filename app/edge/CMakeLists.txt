@@ -28,7 +28,7 @@ target_link_libraries(edge_config_test PRIVATE dfgap_edge_config)
 add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
 set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
-  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};DFGAP_INSTALLED_CONFIG=${CMAKE_BINARY_DIR}/deploy/dfgap-edge.toml;PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
 # The status page in headless Chromium against a held replay and a running loop, /metrics parsed by
 # prometheus_client, the Modbus counter moved by pymodbus (tests/edge/test_status_page.py).
@@ -60,5 +60,5 @@ target_link_libraries(edge_publish_test PRIVATE dfgap_edge)
 
 # The health check on the real loop and model against a real notify socket: keep-alives stop while
 # a paced recording's camera is silent and come back with its frames.
-dfgap_test(edge_service_health_test service_health_test.cc)
+dfgap_test(edge_service_health_test service_health_test.cc service_notifier_test.cc)
 target_link_libraries(edge_service_health_test PRIVATE dfgap_edge)

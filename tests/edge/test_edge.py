@@ -26,7 +26,9 @@ RECORDING = ROOT / "tests/fixtures/recordings/test-views.dfrec"
 SPLITS = [TINY / "test-seen", TINY / "test-unseen"]
 # At 0.01 the model fills all 16 records (max_parts) on every view: the worst case the arena and
 # the register map hold, whatever the shipped weights score.
-CONFIG = '[model]\nscore_threshold = 0.01\n[modbus]\nport = 0\nbind = "127.0.0.1"\n[log]\nlevel = "info"\n'
+CONFIG = ('[model]\nscore_threshold = 0.01\n[modbus]\nport = 0\nbind = "127.0.0.1"\nwrite_allow = ["127.0.0.1"]\n'
+          '[log]\nlevel = "info"\n')
+INSTALLED_CONFIG = Path(os.environ.get("DFGAP_INSTALLED_CONFIG", ""))
 INTRINSICS = "intrinsics = [507.455168378114, 507.455168378114, 159.5, 159.5]\n"
 FRAMES_PROCESSED, FRAMES_DROPPED, SEGMENTATION_TIME, POSE_TIME = 22, 24, 28, 29
 
@@ -238,6 +240,107 @@ class EdgeTest(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, "".join(log))
         self.assertIn("triggers 3", "".join(log))
 
+    def test_the_installed_configuration_refuses_writes_until_write_allow_names_the_plc(self):
+        """The configuration the package installs (build/deploy/dfgap-edge.toml), with only what a
+        test machine needs changed: a free port on the loopback, the repository's model, a replay."""
+        text = INSTALLED_CONFIG.read_text()
+        for line in ('bind = "0.0.0.0"', "port = 502", "write_allow = []", "allow = []",
+                     'source = "v4l2:/dev/video0"', 'path = "/usr/share/dfgap-edge/dfgap-edge-int8.dfgap"'):
+            self.assertIn(line, text)
+        text = (text.replace('bind = "0.0.0.0"', 'bind = "127.0.0.1"').replace("port = 502", "port = 0")
+                .replace('"/usr/share/dfgap-edge/dfgap-edge-int8.dfgap"', f'"{ROOT}/model/weights/dfgap-edge-int8.dfgap"')
+                .replace('source = "v4l2:/dev/video0"', f'source = "replay:{RECORDING}"')
+                .replace("loop = false", "loop = true").replace("paced = false", "paced = true"))
+        plc_line = 'write_allow = ["127.0.0.1"]'  # docs/deployment.md's line, with the PLC's address
+        for name, cfg_text, writes in (("as installed", text, False),
+                                       ("with the PLC named", text.replace("write_allow = []", plc_line), True)):
+            with self.subTest(name):
+                cfg = self.dir / f"installed-{writes}.toml"
+                cfg.write_text(cfg_text)
+                proc, port, log = self.start_run(cfg)
+                try:
+                    c = ModbusTcpClient("127.0.0.1", port=port, timeout=5)
+                    self.assertTrue(c.connect())
+                    rr = c.read_holding_registers(peer.MAP_VERSION, 1, slave=1)
+                    self.assertFalse(rr.isError(), rr)
+                    self.assertEqual(rr.registers, [1])
+                    for rr in (c.write_register(peer.CONTROL, peer.CTL_TRIGGER_ENABLE, slave=1),
+                               c.write_registers(peer.CONTROL, [peer.CTL_TRIGGER_ENABLE, 0], slave=1)):
+                        if writes:
+                            self.assertFalse(rr.isError(), rr)
+                        else:
+                            self.assertTrue(rr.isError(), rr)
+                            self.assertEqual(rr.exception_code, 1)  # ILLEGAL FUNCTION
+                    control = c.read_holding_registers(peer.CONTROL, 1, slave=1).registers[0]
+                    self.assertEqual(control, peer.CTL_TRIGGER_ENABLE if writes else 0)
+                    c.close()
+                    proc.send_signal(signal.SIGTERM)
+                    rest, _ = proc.communicate(timeout=30)
+                    log.append(rest)
+                finally:
+                    if proc.poll() is None:
+                        proc.kill()
+                self.assertEqual(proc.returncode, 0, "".join(log))
+
+    def test_overwriting_the_model_file_in_place_while_running_changes_nothing(self):
+        """An update copied over the model file in place (truncated, then written) while the service
+        runs: the weights it validated at start are its own copy, so it neither crashes (a mapping
+        of a truncated file faults with SIGBUS) nor runs on the new bytes."""
+        model = self.dir / "overwritten.dfgap"
+        model.write_bytes((ROOT / "model/weights/dfgap-edge-int8.dfgap").read_bytes())
+        cfg = self.dir / "overwritten.toml"
+        cfg.write_text(CONFIG.replace("[model]\n", f'[model]\npath = "{model}"\n') +
+                       f'[camera]\nsource = "replay:{RECORDING}"\nloop = true\npaced = true\n' + INTRINSICS)
+        proc, port, log = self.start_run(cfg)
+        try:
+            c = ModbusTcpClient("127.0.0.1", port=port, timeout=5)
+            self.assertTrue(c.connect())
+
+            def frames():
+                return peer.u32(c.read_holding_registers(FRAMES_PROCESSED, 2, slave=1).registers, 0)
+
+            def first_parts(n, distinct=0):
+                """(part count, the first record's words) of n results after the current one, or
+                until `distinct` different ones came."""
+                seen = []
+                last = peer.u32(c.read_holding_registers(peer.RESULT_ID, 2, slave=1).registers, 0)
+                deadline = time.monotonic() + 120
+                while (len(set(seen)) < distinct if distinct else len(seen) < n) and time.monotonic() < deadline:
+                    r = c.read_holding_registers(peer.RESULT_ID, 16, slave=1).registers
+                    rid = peer.u32(r, 0)
+                    if rid != last:
+                        last = rid
+                        rec = c.read_holding_registers(peer.INT_RECORDS, 20, slave=1).registers
+                        if peer.u32(rec, 0) == rid:  # one snapshot (docs/modbus.md)
+                            seen.append((r[peer.PART_COUNT - peer.RESULT_ID], tuple(rec[2:20])))
+                    time.sleep(0.01)
+                return seen
+
+            deadline = time.monotonic() + 120
+            while frames() < 4 and time.monotonic() < deadline:
+                time.sleep(0.1)
+            before = set(first_parts(0, distinct=4))  # the recording's 4 views
+            self.assertEqual(len(before), 4, before)
+            with open(model, "r+b") as f:  # in place: the same inode, truncated and rewritten
+                f.truncate(0)
+                f.write(b"\xa5" * 4096)
+            at = frames()
+            after = set(first_parts(4))
+            self.assertGreater(frames(), at)
+            self.assertTrue(after, "no result after the overwrite")
+            self.assertLessEqual(after, before, "results changed after the model file was overwritten")
+            self.assertIsNone(proc.poll(), "the service died when its model file was overwritten")
+            c.close()
+            proc.send_signal(signal.SIGTERM)
+            rest, _ = proc.communicate(timeout=30)
+            log.append(rest)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        self.assertEqual(proc.returncode, 0, "".join(log))
+        print(f"model file overwritten in place at frame {at}: the service went on, {len(after)} distinct results "
+              f"after it, all among the {len(before)} before")
+
     def test_looping_replay_of_unreadable_frames_idles_and_stops_on_sigterm(self):
         # The shipped recording with every payload corrupted (headers and their CRCs intact).
         bad = self.dir / "unreadable.dfrec"
@@ -327,6 +430,8 @@ class EdgeTest(unittest.TestCase):
              ":2:9: modbus.allow: client address '10.0.0.0/33': prefix length must be 0..32"),
             ('[modbus]\nwrite_allow = ["127.0.0.1", "plc.local"]\n',
              ":2:15: modbus.write_allow: client address 'plc.local': not an IPv4 address"),
+            ('[modbus]\nbyte_timeout_ms = 500\n',
+             ":2:19: modbus.byte_timeout_ms: replaced by request_timeout_ms, the deadline for a whole request"),
         ]
         for text, message in cases:
             with self.subTest(text=text):
