@@ -4,10 +4,17 @@ add_library(dfgap_edge_config toml_reader.cc config.cc)
 target_link_libraries(dfgap_edge_config PUBLIC dfgap_plc dfgap_gpio dfgap_camera dfgap_grasp
                       PRIVATE tomlplusplus::tomlplusplus)
 
+# The status page: cpp-httplib (header-only) in status_server.cc alone; its JPEGs through libjpeg-turbo.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(EDGE_TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+
 add_library(dfgap_edge area_resize.cc log.cc slot_pipeline.cc perception.cc publisher.cc loop.cc results_writer.cc plc_interface.cc
-            service.cc scoring.cc service_health.cc service_notifier.cc)
+            service.cc scoring.cc service_health.cc service_notifier.cc
+            stage_histograms.cc status_feed.cc recent_log.cc jpeg_encoder.cc status_render.cc status_report.cc
+            prometheus_text.cc status_page_html.cc status_server.cc)
 target_link_libraries(dfgap_edge PUBLIC dfgap_edge_config dfgap_engine_graph dfgap_part_record dfgap_eval
-                      dfgap_overlay spdlog::spdlog PRIVATE PkgConfig::LIBSYSTEMD)
+                      dfgap_overlay spdlog::spdlog PRIVATE PkgConfig::LIBSYSTEMD PkgConfig::HTTPLIB
+                      PkgConfig::EDGE_TURBOJPEG)
 
 add_executable(dfgap-edge edge_main.cc run_command.cc replay_command.cc record_command.cc check_config_command.cc
                command_setup.cc)
@@ -23,9 +30,20 @@ add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
 set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
   ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};DFGAP_INSTALLED_CONFIG=${CMAKE_BINARY_DIR}/deploy/dfgap-edge.toml;PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
+# The status page in headless Chromium against a held replay and a running loop, /metrics parsed by
+# prometheus_client, the Modbus counter moved by pymodbus (tests/edge/test_status_page.py).
+add_test(NAME edge_status_page COMMAND /usr/bin/python3 -m unittest -v test_status_page
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
+set_tests_properties(edge_status_page PROPERTIES TIMEOUT 900
+  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+
 # Its own binary: it replaces malloc for the whole process to count allocations.
 dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
-target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge)
+target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge PkgConfig::HTTPLIB)
+
+# The status page's parts and its server through a real HTTP client; its own binary (malloc_counter.h).
+dfgap_test(edge_status_server_test status_server_test.cc)
+target_link_libraries(edge_status_server_test PRIVATE dfgap_edge PkgConfig::HTTPLIB PkgConfig::EDGE_TURBOJPEG)
 
 dfgap_test(edge_area_resize_test area_resize_test.cc)
 target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
@@ -33,7 +51,7 @@ target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
 # The loop's overhead beyond inference as a ratio of the frame time (Google Benchmark; a tool,
 # not a timed test): build/app/edge/dfgap-edge-bench [--frames N] [--threads T].
 add_executable(dfgap-edge-bench loop_benchmark.cc)
-target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark)
+target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark PkgConfig::HTTPLIB)
 
 dfgap_test(edge_slot_pipeline_test slot_pipeline_test.cc log_test.cc)
 target_link_libraries(edge_slot_pipeline_test PRIVATE dfgap_edge)
