@@ -37,7 +37,13 @@ include(GoogleTest)
 # tests-<layer> builds that layer's test binaries: the arm64 build (deploy/test-arm64.sh) builds
 # and runs some layers only. In a cross build the cases are listed at test time (under the
 # emulator), not at build time, so the build itself never runs an arm64 binary.
+# Extra compile options for the test binaries' own sources (the sanitizer builds: -O0).
+set(DFGAP_TEST_COMPILE_OPTIONS "" CACHE STRING "Compile options added to each test binary's own sources")
+
 function(dfgap_discover_tests name)
+  if(DFGAP_TEST_COMPILE_OPTIONS)
+    target_compile_options(${name} PRIVATE ${DFGAP_TEST_COMPILE_OPTIONS})
+  endif()
   file(RELATIVE_PATH folder ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   string(REGEX REPLACE "/.*" "" layer "${folder}")
   if(NOT TARGET tests-${layer})

@@ -28,15 +28,24 @@ fi
 werror=OFF
 layers='^(common|dataset|eval|model|hal|quantize|app|tests)$'
 
+# -O1 -g1 (line tables: the reports name file and line) and the test binaries' own sources at
+# -O0 (DFGAP_TEST_COMPILE_OPTIONS): instrumented code at -O2 -g took twice as long to compile
+# (app/edge/replay_command.cc under ASan + UBSan: 42 s at -O2 -g, 20 s at -O1 -g1; a graph test
+# 24 s at -O2 -g, 9 s at -O0 -g1), and the cases' time is in the code under test.
 configure() {  # DIR FLAGS
   cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDFGAP_WERROR="$werror" "${launcher[@]}" \
     --log-level=WARNING -DCMAKE_CXX_FLAGS="$2" -DCMAKE_C_FLAGS="$2" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+    -DDFGAP_TEST_COMPILE_OPTIONS="-O0" \
     -DCMAKE_EXE_LINKER_FLAGS="$2" -DCMAKE_SHARED_LINKER_FLAGS="$2"
 }
 
 t=$(now)
 configure build-asan '-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined'
-cmake --build build-asan -j"$(nproc)"
+# What the selected cases run: every layer's GoogleTest binaries (the tests-<layer> targets) and
+# the generator that synth_cli drives; not the other programs, which no case here runs.
+cmake --build build-asan -j"$(nproc)" --target tests-common tests-dataset tests-eval tests-model tests-hal \
+  tests-quantize tests-app tests-tests dfgap-synth
 echo "sanitize: asan build $(since "$t") s"
 t=$(now)
 # Left out, each a whole network on the plain reference kernels that takes 35-150 s under ASan

@@ -66,6 +66,7 @@ LoopProgress EdgeLoop::progress(int last_frame_parts) const {
   p.parts = parts_;
   p.last_frame_parts = last_frame_parts;
   p.camera_lost = camera_lost_;
+  p.frame_in_model = in_model_;
   return p;
 }
 
@@ -202,7 +203,9 @@ void EdgeLoop::inference_thread(const std::atomic<bool>& stop) {
     }
     FrameResult& r = slots_[size_t(slot)];
     r.trigger_id = trigger_id;
+    in_model_ = true;
     const Status ran = perception_.run(r.rgb, r);
+    in_model_ = false;
     ++inference_passes_;
     if (Status s = ran; !s) {
       ++failed_;

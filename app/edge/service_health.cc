@@ -47,7 +47,8 @@ const char* ServiceHealth::stall_reason(const LoopProgress& p, uint16_t heartbea
   if (frames && !options_.triggered) {
     if (p.processed == base_.processed) return "no frame through the model";
   } else if (p.inference_passes == base_.inference_passes) {
-    return frames ? "no frame through the model" : "the inference thread is stuck";
+    // A frame slower through the model than the interval is not a stuck thread.
+    return frames || p.frame_in_model ? "no frame through the model" : "the inference thread is stuck";
   }
   // A heartbeat slower than the keep-alives cannot be judged between two of them.
   if (int64_t{options_.heartbeat_ms} * 2'000'000 <= interval_ns_ && heartbeat == base_heartbeat_)

@@ -257,29 +257,51 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCaptureThreadHangsAndComeBackAfter) {
   EXPECT_GE(after.size(), 2u);
 }
 
+// A service manager's notify socket in a temporary folder, named by NOTIFY_SOCKET with
+// WATCHDOG_USEC 400000 (keep-alives every 0.2 s) while it lives.
+class FakeManager {
+ public:
+  explicit FakeManager(const char* what)
+      : dir_(std::filesystem::temp_directory_path() /
+             ("dfgap-health-" + std::string(what) + "-" + std::to_string(::getpid()))),
+        fd_(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0)) {
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    const std::string path = (dir_ / "notify").string();
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
+    bound_ = ::bind(fd_.get(), reinterpret_cast<sockaddr*>(&address), sizeof address) == 0;
+    ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
+    ::setenv("WATCHDOG_USEC", "400000", 1);
+  }
+  ~FakeManager() {
+    ::unsetenv("NOTIFY_SOCKET");
+    ::unsetenv("WATCHDOG_USEC");
+    std::filesystem::remove_all(dir_);
+  }
+  bool bound() const { return bound_; }
+  std::vector<std::string> drain() const {
+    std::vector<std::string> out;
+    char message[1024];
+    for (ssize_t got; (got = ::recv(fd_.get(), message, sizeof message, 0)) > 0;) out.emplace_back(message, size_t(got));
+    return out;
+  }
+
+ private:
+  std::filesystem::path dir_;
+  UniqueFd fd_;
+  bool bound_ = false;
+};
+
 // Triggered and idle: the inference thread's empty trigger waits keep the keep-alives going, until
 // the trigger input dies (a GPIO trigger thread ended on an error): no trigger can come any more,
 // so they stop and a status line says why. The loop's passes are given by hand; the notifier and
 // its socket, the handshake and its heartbeat are the real ones.
 TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
-  const auto dir = std::filesystem::temp_directory_path() / ("dfgap-health-gpio-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  const std::string socket_path = (dir / "notify").string();
-  UniqueFd manager(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
-  ASSERT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
-  const auto drain = [&] {
-    std::vector<std::string> out;
-    char message[1024];
-    for (ssize_t got; (got = ::recv(manager.get(), message, sizeof message, 0)) > 0;)
-      out.emplace_back(message, size_t(got));
-    return out;
-  };
-  ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
-  ::setenv("WATCHDOG_USEC", "400000", 1);  // keep-alives every 0.2 s
+  FakeManager manager("gpio");
+  ASSERT_TRUE(manager.bound());
+  const auto drain = [&] { return manager.drain(); };
   const ServiceNotifier notifier;  // sd_notify reads NOTIFY_SOCKET on each send: unset at the end
 
   plc::HandshakeConfig hc;
@@ -312,9 +334,6 @@ TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
   idle_for(milliseconds(1200));
   const uint64_t after_failure = health.keepalives() - while_alive;
   const auto failed_messages = drain();
-  ::unsetenv("NOTIFY_SOCKET");
-  ::unsetenv("WATCHDOG_USEC");
-  std::filesystem::remove_all(dir);
 
   EXPECT_GE(while_alive, 3u);  // about 6 in 1.2 s at 0.2 s
   EXPECT_EQ(after_failure, 0u);
@@ -327,6 +346,38 @@ TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
                                 m.find("GPIO trigger input failed") != std::string::npos);
   }
   EXPECT_TRUE(said_why) << failed_messages.size() << " messages";
+}
+
+// Free-running, the camera gone quiet while the last frame is still in a slow model (longer than
+// the keep-alive interval, as under a sanitizer): the health check names the model, not a stuck
+// inference thread. The passes are given by hand; the notifier and the handshake are real.
+TEST(ServiceHealth, AFrameLongInTheModelIsNotCalledAStuckThread) {
+  FakeManager manager("slow-frame");
+  ASSERT_TRUE(manager.bound());
+  const ServiceNotifier notifier;
+  plc::HandshakeConfig hc;
+  hc.heartbeat_ms = 20;
+  auto plc = plc::PlcHandshake::create({}, hc);
+  ASSERT_TRUE(plc.ok()) << plc.error().message;
+  std::atomic<bool> stop{false};
+  ServiceHealth health(notifier, **plc, HealthOptions{.heartbeat_ms = hc.heartbeat_ms}, stop);
+  LoopProgress p;
+  p.captured = p.capture_passes = p.inference_passes = p.processed = 1;
+  health.on_pass(p, monotonic_ns());  // READY
+  p.frame_in_model = true;  // the last frame went in; the camera sends no more
+  const int64_t end = monotonic_ns() + 1'200'000'000;
+  while (monotonic_ns() < end) {
+    ++p.capture_passes;  // back from the camera with timeouts
+    health.on_pass(p, monotonic_ns());
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  std::this_thread::sleep_for(milliseconds(200));  // the notifier's thread sends
+  int named_the_model = 0;
+  for (const std::string& m : manager.drain()) {
+    EXPECT_EQ(m.find("inference thread is stuck"), std::string::npos) << m;
+    named_the_model += m.find("stalled for") != std::string::npos && m.find("no frame through the model") != std::string::npos;
+  }
+  EXPECT_GE(named_the_model, 1);
 }
 
 }  // namespace
