@@ -67,6 +67,7 @@ LoopProgress EdgeLoop::progress(int last_frame_parts) const {
   p.last_frame_parts = last_frame_parts;
   p.camera_lost = camera_lost_;
   p.frame_in_model = in_model_;
+  p.capture_waits_for_slot = capture_waits_for_slot_;
   return p;
 }
 
@@ -138,7 +139,9 @@ void EdgeLoop::capture_thread(const std::atomic<bool>& stop) {
     if (recorder_)
       if (Status s = recorder_->write(frame); !s && repeats_.should_log(Event::kRecordFailed, held))
         spdlog::error("recorder: {} ({} more since the last report)", s.error().message, held);
+    capture_waits_for_slot_ = true;
     const int slot = pipeline_.acquire();
+    capture_waits_for_slot_ = false;
     if (slot < 0) continue;  // stopped, or every slot downstream: this frame is dropped
     FrameResult& r = slots_[size_t(slot)];
     if (Status s = converter_.convert(frame, r.rgb); !s) {

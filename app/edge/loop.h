@@ -62,6 +62,7 @@ struct LoopProgress {
   int last_frame_parts = 0;       // parts in the frame published last
   bool camera_lost = false;       // the source reported the camera lost and has not delivered since
   bool frame_in_model = false;    // the inference thread is running the model on a frame now
+  bool capture_waits_for_slot = false;  // the capture thread holds a frame, every slot downstream
 };
 
 // Called on the publishing thread after each frame it publishes and, while none comes, at least
@@ -126,7 +127,7 @@ class EdgeLoop {
   int64_t next_stats_ns_ = 0;
   std::atomic<uint64_t> captured_{0}, capture_passes_{0}, processed_{0}, published_{0}, failed_{0}, triggers_{0},
       trigger_timeouts_{0}, parts_{0}, inference_passes_{0};
-  std::atomic<bool> in_model_{false};
+  std::atomic<bool> in_model_{false}, capture_waits_for_slot_{false};
   std::atomic<bool> camera_lost_{false};
   std::atomic<uint64_t> source_dropped_{0}, source_skipped_{0};  // the source's, copied by capture
 };

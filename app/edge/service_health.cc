@@ -42,7 +42,9 @@ const char* ServiceHealth::stall_reason(const LoopProgress& p, uint16_t heartbea
     return "GPIO trigger input failed";
   // The loop's own threads, not the camera: a camera that is lost or silent is the PLC's to see
   // (ERROR_CODE), and a restart would not bring it back sooner than the in-process reopen.
-  if (p.capture_passes == base_.capture_passes) return "the capture thread is stuck in the camera";
+  // Waiting for a free slot (replay's every-frame mode) is waiting for the model, judged below.
+  if (p.capture_passes == base_.capture_passes && !p.capture_waits_for_slot)
+    return "the capture thread is stuck in the camera";
   const bool frames = p.captured != base_.captured;
   if (frames && !options_.triggered) {
     if (p.processed == base_.processed) return "no frame through the model";

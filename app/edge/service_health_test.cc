@@ -348,36 +348,54 @@ TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
   EXPECT_TRUE(said_why) << failed_messages.size() << " messages";
 }
 
-// Free-running, the camera gone quiet while the last frame is still in a slow model (longer than
-// the keep-alive interval, as under a sanitizer): the health check names the model, not a stuck
-// inference thread. The passes are given by hand; the notifier and the handshake are real.
-TEST(ServiceHealth, AFrameLongInTheModelIsNotCalledAStuckThread) {
-  FakeManager manager("slow-frame");
-  ASSERT_TRUE(manager.bound());
+// The status lines of a health check fed `pass` every 20 ms for 1.2 s after READY, with the real
+// notifier and handshake (keep-alives every 0.2 s); the passes are given by hand.
+template <class Pass>
+std::vector<std::string> statuses_after_ready(LoopProgress p, Pass pass) {
+  FakeManager manager("by-hand");
+  EXPECT_TRUE(manager.bound());
   const ServiceNotifier notifier;
   plc::HandshakeConfig hc;
   hc.heartbeat_ms = 20;
   auto plc = plc::PlcHandshake::create({}, hc);
-  ASSERT_TRUE(plc.ok()) << plc.error().message;
+  EXPECT_TRUE(plc.ok()) << plc.error().message;
+  if (!plc.ok()) return {};
   std::atomic<bool> stop{false};
   ServiceHealth health(notifier, **plc, HealthOptions{.heartbeat_ms = hc.heartbeat_ms}, stop);
-  LoopProgress p;
   p.captured = p.capture_passes = p.inference_passes = p.processed = 1;
   health.on_pass(p, monotonic_ns());  // READY
-  p.frame_in_model = true;  // the last frame went in; the camera sends no more
   const int64_t end = monotonic_ns() + 1'200'000'000;
   while (monotonic_ns() < end) {
-    ++p.capture_passes;  // back from the camera with timeouts
+    pass(p);
     health.on_pass(p, monotonic_ns());
     std::this_thread::sleep_for(milliseconds(20));
   }
   std::this_thread::sleep_for(milliseconds(200));  // the notifier's thread sends
-  int named_the_model = 0;
-  for (const std::string& m : manager.drain()) {
-    EXPECT_EQ(m.find("inference thread is stuck"), std::string::npos) << m;
-    named_the_model += m.find("stalled for") != std::string::npos && m.find("no frame through the model") != std::string::npos;
-  }
-  EXPECT_GE(named_the_model, 1);
+  std::vector<std::string> out;
+  for (std::string& m : manager.drain())
+    if (m.rfind("STATUS=stalled", 0) == 0) out.push_back(std::move(m));
+  return out;
+}
+
+// The camera gone quiet while the last frame is still in a slow model (longer than the keep-alive
+// interval, as under a sanitizer): the health check names the model, not a stuck inference thread.
+TEST(ServiceHealth, AFrameLongInTheModelIsNotCalledAStuckThread) {
+  LoopProgress p;
+  p.frame_in_model = true;
+  const auto stalls = statuses_after_ready(p, [](LoopProgress& q) { ++q.capture_passes; });
+  ASSERT_FALSE(stalls.empty());
+  for (const std::string& m : stalls) EXPECT_NE(m.find("no frame through the model"), std::string::npos) << m;
+}
+
+// Replay of every frame: the capture thread holds a frame and waits for a slot while the model
+// is slow. That is the model's stall, not a capture thread stuck in the camera.
+TEST(ServiceHealth, ACaptureThreadWaitingForASlotIsNotCalledStuckInTheCamera) {
+  LoopProgress p;
+  p.frame_in_model = true;
+  p.capture_waits_for_slot = true;
+  const auto stalls = statuses_after_ready(p, [](LoopProgress&) {});
+  ASSERT_FALSE(stalls.empty());
+  for (const std::string& m : stalls) EXPECT_NE(m.find("no frame through the model"), std::string::npos) << m;
 }
 
 }  // namespace
