@@ -65,7 +65,8 @@ echo "sanitize: tsan build $(since "$t") s"
 t=$(now)
 # XNNPACK's pool is pthreadpool, uninstrumented: its hand-offs are invisible to TSan. The loop's
 # threads are ours; the model runs on one thread here (the configs' xnnpack threads = 1).
-TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions='$root/deploy/tsan.supp'" \
+# DFGAP_TIME_SCALE: the Python peers wait longer for a server slowed by TSan (tests/plc/peer.py).
+DFGAP_TIME_SCALE=10 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions='$root/deploy/tsan.supp'" \
   ctest --test-dir build-tsan -j2 --output-on-failure \
   -R '^(LatestSlot\..*|SlotPipeline\..*|ServiceHealth\..*|ServiceNotifier\..*|edge_end_to_end|plc_modbus_tcp|plc_modbus_rtu)$'
 echo "sanitize: tsan tests $(since "$t") s"

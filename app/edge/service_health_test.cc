@@ -35,6 +35,14 @@ namespace {
 using std::chrono::milliseconds;
 
 constexpr int64_t kFrameGapMs = 100, kSilenceMs = 5000;
+// The keep-alive interval here is 0.5 s, against threads that report every 100-200 ms: timing
+// verdicts hold on a release build twice as slow or fast, not on a sanitizer's 5-15x. Under
+// ASan and TSan the same runs check memory and threads, and the counts only where they are logic.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kTimingVerdicts = false;
+#else
+constexpr bool kTimingVerdicts = true;
+#endif
 constexpr int kFramesEachSide = 30;  // 3 s of frames, 5 s of silence (or a hang), 3 s of frames
 
 std::filesystem::path source_dir() {
@@ -215,8 +223,9 @@ TEST(ServiceHealth, KeepalivesGoOnWhileTheCameraIsSilent) {
   std::printf("%d keep-alives while the camera was silent for %.1f s\n", during,
               double(silence_to - silence_from) / 1e9);
   EXPECT_EQ(ready, 1);
-  EXPECT_GE(during, 4);  // every 0.5 s over at least 2.4 s
   EXPECT_GE(said_no_frame, 1);
+  if (!kTimingVerdicts) return;
+  EXPECT_GE(during, 4);  // every 0.5 s over at least 2.4 s
   EXPECT_EQ(stalled, 0);
 }
 
@@ -251,9 +260,11 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCaptureThreadHangsAndComeBackAfter) {
   }
   std::printf("keep-alives: %zu before the hang, %zu during its %.1f s, %zu after; %d stall status lines\n",
               before.size(), during.size(), double(hang_to - hang_from) / 1e9, after.size(), stalled);
+  EXPECT_GE(stalled, 2);  // at most one an interval, over 5 s
+  EXPECT_GE(after.size(), 1u);
+  if (!kTimingVerdicts) return;
   EXPECT_GE(before.size(), 3u);
   EXPECT_EQ(during.size(), 0u);
-  EXPECT_GE(stalled, 2);  // at most one an interval, over 5 s
   EXPECT_GE(after.size(), 2u);
 }
 

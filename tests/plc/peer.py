@@ -11,6 +11,9 @@ import threading
 import time
 
 DEMO = os.environ.get("DFGAP_PLC_DEMO", "")
+# How much slower than a release build the server runs: deploy/sanitize.sh sets it for the
+# sanitizer builds. Waits for the server to catch up scale with it; the deadlines it enforces do not.
+TIME_SCALE = float(os.environ.get("DFGAP_TIME_SCALE", "1"))
 
 # Addresses and bits of docs/modbus.md (hal/plc/register_map.h).
 CONTROL, CLASS_FILTER = 0, 1

@@ -280,12 +280,12 @@ class StaleConnections(unittest.TestCase):
             t0 = time.monotonic()
             held = [peer.connect(d.port) for _ in range(n)]
             opened = time.monotonic() - t0
-            first = served_in(d.port, timeout=5)  # while the server may still be taking the 1100
+            first = served_in(d.port, timeout=5 * peer.TIME_SCALE)  # while the server may still be taking the 1100
             # Held: the server has taken every one, and closed those that made room (256 slots).
             sel = selectors.DefaultSelector()
             for s in held:
                 sel.register(s, selectors.EVENT_READ)
-            dropped, deadline = 0, time.monotonic() + 10
+            dropped, deadline = 0, time.monotonic() + 10 * peer.TIME_SCALE
             while dropped < n - 256 and time.monotonic() < deadline:
                 for key, _ in sel.select(timeout=0.5):
                     sel.unregister(key.fileobj)
@@ -300,8 +300,8 @@ class StaleConnections(unittest.TestCase):
                   f"{caught_up:.2f} s after the first connect; then 20 new clients: max "
                   f"{max(later) * 1e3:.1f} ms", flush=True)
             self.assertGreaterEqual(dropped, n - 256)
-            self.assertLess(max(later), 0.1)
-            self.assertLess(first, 1.0)
+            self.assertLess(max(later), 0.1 * peer.TIME_SCALE)
+            self.assertLess(first, 1.0 * peer.TIME_SCALE)
         m = re.search(r"tcp accepted (\d+), .*evicted (\d+)", d.output())
         self.assertIsNotNone(m, d.output())
         self.assertEqual(int(m.group(1)), n + 21)
