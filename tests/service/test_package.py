@@ -88,6 +88,8 @@ class PackageTest(unittest.TestCase):
         self.assertEqual([t for t in tags if t.startswith("E: ")], [])
         # The manual page is there and man reads it without complaint.
         self.assertEqual([t for t in tags if "manual-page" in t or "manpage" in t], [])
+        # The licence is declared (LICENSE, deploy/debian/copyright).
+        self.assertEqual([t for t in tags if "copyright" in t or "license" in t or "licence" in t], [])
 
     def test_unpacked_binary_runs_the_installed_configuration_and_model(self):
         root = self.dir / "root"
