@@ -15,6 +15,17 @@ if(DFGAP_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# The libFuzzer targets (the model-file loader, the recording reader, the Modbus request handling)
+# under ASan and UBSan; deploy/fuzz.sh configures a clang build with this on. Each target compiles
+# the sources it fuzzes itself, so that they carry the fuzzer's coverage instrumentation.
+option(DFGAP_FUZZ "Build the libFuzzer targets (needs clang and libFuzzer)" OFF)
+if(DFGAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DFGAP_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(DFGAP_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
+endif()
+
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)

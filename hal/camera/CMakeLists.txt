@@ -15,3 +15,14 @@ target_link_libraries(camera_test PRIVATE dfgap_camera)
 # Its own binary: it interposes malloc for the whole process.
 dfgap_test(camera_no_allocation_test no_allocation_test.cc)
 target_link_libraries(camera_no_allocation_test PRIVATE dfgap_camera)
+
+# The recording reader under libFuzzer, ASan and UBSan (DFGAP_FUZZ; deploy/fuzz.sh): the replay
+# source, the format and the RGB conversion compiled into the target for coverage.
+if(DFGAP_FUZZ)
+  add_executable(dfgap_recording_fuzz recording_fuzz.cc recording_format.cc replay_source.cc rgb_conversion.cc
+                 pixel_format.cc frame.cc frame_source.cc)
+  target_compile_options(dfgap_recording_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
+  target_link_options(dfgap_recording_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
+  target_link_libraries(dfgap_recording_fuzz PRIVATE dfgap_common opencv_core opencv_imgproc opencv_imgcodecs
+                        PkgConfig::TURBOJPEG)
+endif()

@@ -47,7 +47,10 @@ int ModbusResponder::answer(modbus_t* ctx, const uint8_t* request, int length) {
     }
     case MODBUS_FC_WRITE_SINGLE_REGISTER: {
       if (!allow_writes_) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
-      if (body_length < 4) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
+      // Exactly its address and value: the reply is the request echoed, and Debian 12's libmodbus
+      // (3.1.6-2.1+deb12u1) sends exception 3 itself for a longer one; the write would already
+      // have been applied under a reply that says it was refused.
+      if (body_length != 4) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
       const uint16_t address = word_at(body), value = word_at(body + 2);
       if (const uint8_t e = plc_.write(address, 1, &value)) return exception(ctx, request, e);
       break;

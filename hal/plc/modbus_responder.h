@@ -3,7 +3,8 @@
 // register image: read holding / input registers (3, 4), write single / multiple registers (6, 16);
 // any other function gets exception 1 (ILLEGAL FUNCTION), as do writes where they are not
 // allowed; addresses outside the image (or, for writes, the control block) get 2 (ILLEGAL DATA
-// ADDRESS); bad quantities, byte counts and reserved bits get 3 (ILLEGAL DATA VALUE).
+// ADDRESS); bad quantities, byte counts and reserved bits get 3 (ILLEGAL DATA VALUE), as does a
+// write single register with bytes after its value (not applied).
 // One responder per connection thread: it owns the reply buffer libmodbus builds answers from.
 #include <cstdint>
 #include <vector>

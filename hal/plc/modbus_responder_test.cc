@@ -101,5 +101,42 @@ TEST_F(Responder, WritesPastTheImageGetIllegalDataAddress) {
   EXPECT_EQ(rc, -1);
 }
 
+// Found by the Modbus request fuzzer: a write single register whose PDU (framed by its MBAP
+// length, as the TCP server frames it) carries bytes after the value was applied, and then
+// libmodbus answered it with exception 3 (Debian 12's refuses such an echo), so the PLC was told
+// the write was refused while TRIGGER_ENABLE had been set. Now it is refused before the write.
+TEST_F(Responder, AWriteSingleRegisterWithBytesAfterItsValueIsRefusedAndNotApplied) {
+  const int client_fd = modbus_get_socket(client.get()), server_fd = modbus_get_socket(server.get());
+  // Transaction 7, protocol 0, length 7 (unit, function, address, value and one byte more).
+  const uint8_t request[] = {0, 7, 0, 0, 0, 7, 1, MODBUS_FC_WRITE_SINGLE_REGISTER, 0, reg::kControl, 0,
+                             kCtlTriggerEnable, 0};
+  ASSERT_EQ(send(client_fd, request, sizeof request, 0), static_cast<ssize_t>(sizeof request));
+  uint8_t got[sizeof request];
+  ASSERT_EQ(recv(server_fd, got, sizeof got, MSG_WAITALL), static_cast<ssize_t>(sizeof got));
+  ModbusResponder responder(*plc, true);
+  EXPECT_EQ(responder.answer(server.get(), got, sizeof got), MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
+  EXPECT_EQ(responder.counters().exceptions, 1u);
+  uint8_t reply[9];
+  ASSERT_EQ(recv(client_fd, reply, sizeof reply, MSG_WAITALL), static_cast<ssize_t>(sizeof reply));
+  EXPECT_EQ(std::vector<uint8_t>(reply, reply + 9), (std::vector<uint8_t>{0, 7, 0, 0, 0, 3, 1, 0x86, 3}));
+  uint16_t control = 0xFFFF;
+  ASSERT_EQ(plc->read(reg::kControl, 1, &control), 0);
+  EXPECT_EQ(control, 0);
+  EXPECT_FALSE(plc->status().status & kStTriggerEnabled);
+
+  // The same write without the extra byte is applied and echoed.
+  const uint8_t exact[] = {0, 8, 0, 0, 0, 6, 1, MODBUS_FC_WRITE_SINGLE_REGISTER, 0, reg::kControl, 0, kCtlTriggerEnable};
+  ASSERT_EQ(send(client_fd, exact, sizeof exact, 0), static_cast<ssize_t>(sizeof exact));
+  uint8_t got_exact[sizeof exact];
+  ASSERT_EQ(recv(server_fd, got_exact, sizeof got_exact, MSG_WAITALL), static_cast<ssize_t>(sizeof got_exact));
+  EXPECT_EQ(responder.answer(server.get(), got_exact, sizeof got_exact), 0);
+  uint8_t echo[sizeof exact];
+  ASSERT_EQ(recv(client_fd, echo, sizeof echo, MSG_WAITALL), static_cast<ssize_t>(sizeof echo));
+  EXPECT_EQ(std::vector<uint8_t>(echo, echo + sizeof echo), std::vector<uint8_t>(exact, exact + sizeof exact));
+  ASSERT_EQ(plc->read(reg::kControl, 1, &control), 0);
+  EXPECT_EQ(control, kCtlTriggerEnable);
+  EXPECT_TRUE(plc->status().status & kStTriggerEnabled);
+}
+
 }  // namespace
 }  // namespace dfgap::plc

@@ -10,8 +10,8 @@
 
 #include <modbus/modbus.h>
 
-#include "hal/plc/modbus_request_shape.h"
 #include "hal/plc/modbus_responder.h"
+#include "hal/plc/modbus_rtu_frame.h"
 
 namespace dfgap::plc {
 namespace {
@@ -24,21 +24,13 @@ void close_and_free(void* p) {
   modbus_free(as_ctx(p));
 }
 
-uint16_t crc16(const uint8_t* p, int n) {
-  uint16_t crc = 0xFFFF;
-  for (int i = 0; i < n; ++i) {
-    crc ^= p[i];
-    for (int b = 0; b < 8; ++b) crc = (crc & 1) ? static_cast<uint16_t>((crc >> 1) ^ 0xA001) : crc >> 1;
-  }
-  return crc;
-}
-
 // Frame reading for a server on a multi-drop line. libmodbus 3.1.6's modbus_receive, after a
 // request for another slave, takes the next frame to be that slave's reply and discards it: where
 // that slave is absent or slow, the next request for us is lost and the line falls out of step.
 // Here a frame for us is read by its function code (byte timeout between bytes), and anything
 // else (another slave's traffic, a bad CRC, an unknown function) is skipped up to the next
-// silence of 3.5 characters, which is how Modbus RTU delimits frames.
+// silence of 3.5 characters, which is how Modbus RTU delimits frames. What to read next, and
+// whether a frame is whole and ours, is rtu_frame_check's (modbus_rtu_frame.h).
 class FrameReader {
  public:
   FrameReader(const RtuServerConfig& c, int stop_fd) : c_(c), stop_fd_(stop_fd) {
@@ -53,18 +45,17 @@ class FrameReader {
     if (poll(p, 2, -1) < 0) return errno == EINTR ? kSkipped : kDeviceError;
     if (p[1].revents) return kStop;
     if (p[0].revents & (POLLERR | POLLNVAL | POLLHUP)) return kDeviceError;
-    if (!get(fd, buf, length, 2, c_.byte_timeout_ms)) return skip(fd, kBad);
-    if (buf[0] != c_.slave_id && buf[0] != MODBUS_BROADCAST_ADDRESS) return skip(fd, kSkipped);
-    const RequestShape shape = request_shape(buf[1]);
-    if (shape.fixed < 0) return skip(fd, kBad);
-    if (!get(fd, buf, length, 2 + shape.fixed, c_.byte_timeout_ms)) return skip(fd, kBad);
-    int total = 2 + shape.fixed + 2;
-    if (shape.count_at >= 0) total += buf[2 + shape.count_at];
-    if (total > MODBUS_RTU_MAX_ADU_LENGTH || !get(fd, buf, length, total, c_.byte_timeout_ms))
-      return skip(fd, kBad);
-    const uint16_t crc = crc16(buf, total - 2);
-    if (buf[total - 2] != (crc & 0xFF) || buf[total - 1] != (crc >> 8)) return skip(fd, kBad);
-    return kFrame;
+    for (;;) {
+      const RtuFrameCheck check = rtu_frame_check({buf, static_cast<size_t>(length)}, c_.slave_id);
+      switch (check.kind) {
+        case RtuFrameCheck::kFrame: return kFrame;
+        case RtuFrameCheck::kNotForUs: return skip(fd, kSkipped);
+        case RtuFrameCheck::kBad: return skip(fd, kBad);
+        case RtuFrameCheck::kNeedMore:
+          if (!get(fd, buf, length, check.length, c_.byte_timeout_ms)) return skip(fd, kBad);
+          break;
+      }
+    }
   }
 
  private:

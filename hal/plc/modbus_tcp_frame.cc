@@ -13,6 +13,9 @@ int mbap_pdu_length(std::span<const uint8_t, kMbapHeaderBytes> header) {
 
 bool pdu_complete(std::span<const uint8_t> pdu) {
   if (pdu.empty()) return false;
+  // 128..255 are the exception replies' codes, never a request's: no exception reply can name
+  // them (libmodbus's function + 0x80 wraps to a normal function code), and RTU drops them too.
+  if (pdu[0] & 0x80) return false;
   const RequestShape shape = request_shape(pdu[0]);
   if (shape.fixed < 0) return true;
   const size_t head = 1 + static_cast<size_t>(shape.fixed);

@@ -13,7 +13,8 @@ inline constexpr int kMbapHeaderBytes = 7;  // transaction id, protocol id, leng
 int mbap_pdu_length(std::span<const uint8_t, kMbapHeaderBytes> header);
 
 // Whether a PDU holds all that its function code says it carries. A longer one is answered and
-// its tail ignored; a function whose length is not known from its code needs only the code.
+// its tail ignored; a function whose length is not known from its code needs only the code. A
+// function code of 128..255 (an exception reply's) is never a complete request.
 bool pdu_complete(std::span<const uint8_t> pdu);
 
 }  // namespace dfgap::plc

@@ -40,5 +40,20 @@ TEST(ModbusTcpFrame, APduMustHoldWhatItsFunctionSays) {
   EXPECT_TRUE(pdu_complete(V{0x64}));                      // unknown: answered with exception 1
 }
 
+// Found by the Modbus request fuzzer: a request with function 0xFF was answered with exception 1
+// under function 0x7F (libmodbus forms function + 0x80 in a byte), a reply that reads as a normal
+// one. Codes 128..255 are exception replies' and no request's: the connection is closed instead,
+// as the RTU reader drops such a frame.
+TEST(ModbusTcpFrame, ExceptionFunctionCodesAreNoRequest) {
+  using V = std::vector<uint8_t>;
+  for (int f = 0x80; f <= 0xFF; ++f) {
+    SCOPED_TRACE(f);
+    EXPECT_FALSE(pdu_complete(V{uint8_t(f)}));
+    EXPECT_FALSE(pdu_complete(V{uint8_t(f), 0, 0, 0, 1, 0, 0, 0, 0}));
+  }
+  EXPECT_TRUE(pdu_complete(V{0x7F}));  // the highest request code: exception 1, as every unknown one
+  EXPECT_TRUE(pdu_complete(V{0x00}));
+}
+
 }  // namespace
 }  // namespace dfgap::plc

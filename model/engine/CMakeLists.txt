@@ -19,16 +19,11 @@ dfgap_test(engine_core_test model_file_test.cc weight_block_test.cc batch_norm_f
            arena_planner_test.cc arena_test.cc)
 target_link_libraries(engine_core_test PRIVATE dfgap_engine_core)
 
-# The model-file loader under libFuzzer, ASan and UBSan (deploy/fuzz.sh configures a clang
-# build with this on). The loader's sources are compiled into the target itself so that they
-# carry the fuzzer's coverage instrumentation.
-option(DFGAP_FUZZ "Build the model-file fuzz target (needs clang and libFuzzer)" OFF)
+# The model-file loader under libFuzzer, ASan and UBSan (DFGAP_FUZZ, the top-level CMakeLists).
+# The loader's sources are compiled into the target itself so that they carry the fuzzer's
+# coverage instrumentation.
 if(DFGAP_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "DFGAP_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
-  endif()
   add_executable(dfgap_model_file_fuzz model_file_fuzz.cc ${DFGAP_ENGINE_CORE_SOURCES})
-  set(DFGAP_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
   target_compile_options(dfgap_model_file_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
   target_link_options(dfgap_model_file_fuzz PRIVATE ${DFGAP_FUZZ_FLAGS})
   target_link_libraries(dfgap_model_file_fuzz PRIVATE dfgap_tensor)
