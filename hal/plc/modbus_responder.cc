@@ -30,7 +30,9 @@ int ModbusResponder::answer(modbus_t* ctx, const uint8_t* request, int length) {
   if (length < o + 1) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
   const uint8_t function = request[o];
   const uint8_t* body = request + o + 1;
-  const int body_length = length - o - 1;
+  // An RTU request ends in its CRC (the header is the slave id alone); a TCP one has none.
+  const int checksum = o == 1 ? 2 : 0;
+  const int body_length = length - o - 1 - checksum;
   switch (function) {
     case MODBUS_FC_READ_HOLDING_REGISTERS:
     case MODBUS_FC_READ_INPUT_REGISTERS: {

@@ -1,6 +1,8 @@
 #include "hal/plc/modbus_responder.h"
 
+#include <poll.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <thread>
@@ -11,6 +13,20 @@ namespace dfgap::plc {
 namespace {
 
 using Ctx = std::unique_ptr<modbus_t, void (*)(modbus_t*)>;
+
+// Up to n bytes from fd, waiting at most 2 s for each chunk (a reply shorter than expected fails
+// the test instead of hanging it).
+ssize_t recv_up_to(int fd, uint8_t* out, size_t n) {
+  size_t got = 0;
+  while (got < n) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 2000) <= 0) break;
+    const ssize_t r = recv(fd, out + got, n - got, 0);
+    if (r <= 0) break;
+    got += static_cast<size_t>(r);
+  }
+  return static_cast<ssize_t>(got);
+}
 
 void close_and_free(modbus_t* c) {
   modbus_close(c);
@@ -112,12 +128,12 @@ TEST_F(Responder, AWriteSingleRegisterWithBytesAfterItsValueIsRefusedAndNotAppli
                              kCtlTriggerEnable, 0};
   ASSERT_EQ(send(client_fd, request, sizeof request, 0), static_cast<ssize_t>(sizeof request));
   uint8_t got[sizeof request];
-  ASSERT_EQ(recv(server_fd, got, sizeof got, MSG_WAITALL), static_cast<ssize_t>(sizeof got));
+  ASSERT_EQ(recv_up_to(server_fd, got, sizeof got), static_cast<ssize_t>(sizeof got));
   ModbusResponder responder(*plc, true);
   EXPECT_EQ(responder.answer(server.get(), got, sizeof got), MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
   EXPECT_EQ(responder.counters().exceptions, 1u);
   uint8_t reply[9];
-  ASSERT_EQ(recv(client_fd, reply, sizeof reply, MSG_WAITALL), static_cast<ssize_t>(sizeof reply));
+  ASSERT_EQ(recv_up_to(client_fd, reply, sizeof reply), static_cast<ssize_t>(sizeof reply));
   EXPECT_EQ(std::vector<uint8_t>(reply, reply + 9), (std::vector<uint8_t>{0, 7, 0, 0, 0, 3, 1, 0x86, 3}));
   uint16_t control = 0xFFFF;
   ASSERT_EQ(plc->read(reg::kControl, 1, &control), 0);
@@ -128,14 +144,37 @@ TEST_F(Responder, AWriteSingleRegisterWithBytesAfterItsValueIsRefusedAndNotAppli
   const uint8_t exact[] = {0, 8, 0, 0, 0, 6, 1, MODBUS_FC_WRITE_SINGLE_REGISTER, 0, reg::kControl, 0, kCtlTriggerEnable};
   ASSERT_EQ(send(client_fd, exact, sizeof exact, 0), static_cast<ssize_t>(sizeof exact));
   uint8_t got_exact[sizeof exact];
-  ASSERT_EQ(recv(server_fd, got_exact, sizeof got_exact, MSG_WAITALL), static_cast<ssize_t>(sizeof got_exact));
+  ASSERT_EQ(recv_up_to(server_fd, got_exact, sizeof got_exact), static_cast<ssize_t>(sizeof got_exact));
   EXPECT_EQ(responder.answer(server.get(), got_exact, sizeof got_exact), 0);
   uint8_t echo[sizeof exact];
-  ASSERT_EQ(recv(client_fd, echo, sizeof echo, MSG_WAITALL), static_cast<ssize_t>(sizeof echo));
+  ASSERT_EQ(recv_up_to(client_fd, echo, sizeof echo), static_cast<ssize_t>(sizeof echo));
   EXPECT_EQ(std::vector<uint8_t>(echo, echo + sizeof echo), std::vector<uint8_t>(exact, exact + sizeof exact));
   ASSERT_EQ(plc->read(reg::kControl, 1, &control), 0);
   EXPECT_EQ(control, kCtlTriggerEnable);
   EXPECT_TRUE(plc->status().status & kStTriggerEnabled);
+}
+
+// An RTU request carries its CRC after the body: a write single register of 8 bytes on the line
+// is exact, and is applied and echoed (the check above must not count the CRC as extra bytes).
+TEST_F(Responder, AnRtuWriteSingleRegisterIsApplied) {
+  int sv[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv), 0);
+  Ctx rtu(modbus_new_rtu("/dev/null", 19200, 'E', 8, 1), [](modbus_t* c) { modbus_free(c); });
+  ASSERT_TRUE(rtu);
+  ASSERT_EQ(modbus_set_slave(rtu.get(), 1), 0);
+  modbus_set_socket(rtu.get(), sv[0]);
+  // Slave 1, write single register 0 (control) = TRIGGER_ENABLE, CRC low byte first.
+  const uint8_t frame[] = {1, MODBUS_FC_WRITE_SINGLE_REGISTER, 0, reg::kControl, 0, kCtlTriggerEnable, 0x48, 0x0A};
+  ModbusResponder responder(*plc, true);
+  EXPECT_EQ(responder.answer(rtu.get(), frame, sizeof frame), 0);
+  uint8_t echo[sizeof frame];
+  ASSERT_EQ(recv_up_to(sv[1], echo, sizeof echo), static_cast<ssize_t>(sizeof echo));
+  EXPECT_EQ(std::vector<uint8_t>(echo, echo + sizeof echo), std::vector<uint8_t>(frame, frame + sizeof frame));
+  uint16_t control = 0;
+  ASSERT_EQ(plc->read(reg::kControl, 1, &control), 0);
+  EXPECT_EQ(control, kCtlTriggerEnable);
+  close(sv[0]);
+  close(sv[1]);
 }
 
 }  // namespace
