@@ -78,6 +78,12 @@ Status RgbConverter::convert(const Frame& frame, std::span<uint8_t> rgb) {
       break;
     }
     case PixelFormat::kPNG: {
+      // cv::imdecode takes whatever format the bytes look like (JPEG 2000, TIFF, and GDAL, which
+      // copies them to a file in /tmp first): a frame said to be PNG must start as one.
+      static constexpr uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+      if (frame.data.size() < sizeof kPngSignature ||
+          std::memcmp(frame.data.data(), kPngSignature, sizeof kPngSignature) != 0)
+        return Error{"frame " + std::to_string(frame.sequence) + ": not a PNG (no PNG signature)"};
       // A failed decode leaves a given output untouched: decode into a fresh matrix, check, copy.
       const cv::Mat decoded = cv::imdecode(cv::Mat(1, static_cast<int>(frame.data.size()), CV_8UC1, src), cv::IMREAD_COLOR);
       if (decoded.empty()) return Error{"frame " + std::to_string(frame.sequence) + ": not a decodable PNG"};

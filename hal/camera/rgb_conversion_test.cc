@@ -152,6 +152,22 @@ TEST_F(Conversion, PngExactAndWrongSizeRejected) {
   EXPECT_NE(s.error().message.find("PNG is 64x18"), std::string::npos) << s.error().message;
 }
 
+// Found by the recording fuzzer: a PNG frame went to cv::imdecode, which decodes by the bytes,
+// not the label: a JPEG (or JPEG 2000, TIFF, or anything GDAL reads, through a file in /tmp)
+// recorded as PNG was converted. Only PNG bytes are taken now.
+TEST_F(Conversion, APngFrameMustHoldAPng) {
+  std::vector<uint8_t> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", bars_bgr(W, H), jpeg));
+  Status s = converter->convert(frame_of(jpeg, PixelFormat::kPNG, 0), rgb);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("not a PNG"), std::string::npos) << s.error().message;
+  std::vector<uint8_t> tiff;
+  ASSERT_TRUE(cv::imencode(".tiff", bars_bgr(W, H), tiff));
+  EXPECT_FALSE(converter->convert(frame_of(tiff, PixelFormat::kPNG, 0), rgb).ok());
+  std::vector<uint8_t> short_frame = {0x89, 'P', 'N', 'G'};
+  EXPECT_FALSE(converter->convert(frame_of(short_frame, PixelFormat::kPNG, 0), rgb).ok());
+}
+
 TEST_F(Conversion, ShortFrameAndShortBufferAreErrors) {
   std::vector<uint8_t> bytes(W * H);  // half a YUYV frame
   Status s = converter->convert(frame_of(bytes, PixelFormat::kYUYV, 0), rgb);
