@@ -30,7 +30,9 @@ int ModbusResponder::answer(modbus_t* ctx, const uint8_t* request, int length) {
   if (length < o + 1) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
   const uint8_t function = request[o];
   const uint8_t* body = request + o + 1;
-  const int body_length = length - o - 1;
+  // An RTU request ends in its CRC (the header is the slave id alone); a TCP one has none.
+  const int checksum = o == 1 ? 2 : 0;
+  const int body_length = length - o - 1 - checksum;
   switch (function) {
     case MODBUS_FC_READ_HOLDING_REGISTERS:
     case MODBUS_FC_READ_INPUT_REGISTERS: {
@@ -47,7 +49,10 @@ int ModbusResponder::answer(modbus_t* ctx, const uint8_t* request, int length) {
     }
     case MODBUS_FC_WRITE_SINGLE_REGISTER: {
       if (!allow_writes_) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
-      if (body_length < 4) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
+      // Exactly its address and value: the reply is the request echoed, and Debian 12's libmodbus
+      // (3.1.6-2.1+deb12u1) sends exception 3 itself for a longer one; the write would already
+      // have been applied under a reply that says it was refused.
+      if (body_length != 4) return exception(ctx, request, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
       const uint16_t address = word_at(body), value = word_at(body + 2);
       if (const uint8_t e = plc_.write(address, 1, &value)) return exception(ctx, request, e);
       break;
