@@ -18,6 +18,7 @@
 #include "app/edge/clock.h"
 #include "app/edge/scoring.h"
 #include "app/edge/status_feed.h"
+#include "app/edge/status_page_start.h"
 #include "app/edge/status_server.h"
 #include "hal/camera/replay_source.h"
 #include "hal/camera/rgb_conversion.h"
@@ -174,24 +175,16 @@ int replay_command(const ReplayArgs& args) {
   if (config.status_page.enabled) {
     feed = std::make_unique<StatusFeed>(int(format.width), int(format.height), config.model.max_parts);
     recent_log = attach_recent_log();
-    StatusSources sources;
-    sources.feed = feed.get();
-    sources.plc = &hs;
-    sources.tcp = (*plc)->tcp.get();
-    sources.rtu = (*plc)->rtu.get();
-    sources.rtu_device = config.modbus.rtu.device;
-    sources.log = recent_log.get();
-    sources.mode = "replay";
-    for (const auto& in : inputs) sources.camera += (sources.camera.empty() ? "" : ", ") + in.path.string();
-    sources.model = config.model.path.string();
-    sources.intrinsics = intrinsics;
-    auto started = StatusServer::start(config.status_page, std::move(sources));
+    StatusPageContext context;
+    context.mode = "replay";
+    context.intrinsics = intrinsics;
+    for (const auto& in : inputs) context.camera += (context.camera.empty() ? "" : ", ") + in.path.string();
+    auto started = start_status_page(config, **plc, *feed, recent_log.get(), std::move(context));
     if (!started) {
       spdlog::error("{}", started.error().message);
       return 2;
     }
     page = std::move(*started);
-    spdlog::info("status page: {} (read-only; /metrics for Prometheus)", page->url());
   }
   std::vector<int64_t> latencies;
   LoopCounters total;

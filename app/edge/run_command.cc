@@ -16,6 +16,7 @@
 #include "app/edge/service_health.h"
 #include "app/edge/service_notifier.h"
 #include "app/edge/status_feed.h"
+#include "app/edge/status_page_start.h"
 #include "app/edge/status_server.h"
 #include "hal/camera/open_source.h"
 #include "hal/camera/rgb_conversion.h"
@@ -121,22 +122,14 @@ int run_command(const CommonArgs& common) {
   std::unique_ptr<StatusServer> page;
   if (feed) {
     recent_log = attach_recent_log();
-    StatusSources sources;
-    sources.feed = feed.get();
-    sources.plc = &hs;
-    sources.tcp = (*plc)->tcp.get();
-    sources.rtu = (*plc)->rtu.get();
-    sources.rtu_device = config.modbus.rtu.device;
-    if (notifier.keepalive_interval_ns() > 0) sources.keepalives = [&health] { return health.keepalives(); };
-    sources.log = recent_log.get();
-    sources.mode = "run";
-    sources.camera = (*source)->description();
-    sources.model = config.model.path.string();
-    sources.intrinsics = intrinsics;
-    auto started = StatusServer::start(config.status_page, std::move(sources));
+    StatusPageContext context;
+    context.mode = "run";
+    context.camera = (*source)->description();
+    context.intrinsics = intrinsics;
+    if (notifier.keepalive_interval_ns() > 0) context.keepalives = [&health] { return health.keepalives(); };
+    auto started = start_status_page(config, **plc, *feed, recent_log.get(), std::move(context));
     if (!started) return refuse(started.error().message, plc::ErrorCode::kConfig);
     page = std::move(*started);
-    spdlog::info("status page: {} (read-only; /metrics for Prometheus)", page->url());
   }
   status("waiting for the first frame from the camera " + (*source)->description());
   if (!camera_absent) hs.set_online(true);  // else once its first frame comes (the loop)
