@@ -44,6 +44,8 @@ Result<PartFrames> ground_truth_part_frames(const std::filesystem::path& split, 
         continue;
       }
       f.classes.push_back(static_cast<int32_t>(part.cls));
+      const Eigen::Vector3d t = part.pose_in(view->meta.camera).t;
+      f.t_camera.push_back({t.x(), t.y(), t.z()});
     }
     out.frames.push_back(std::move(f));
   }

@@ -7,6 +7,7 @@
 // segmentation's own part masks (graph/part_masks.h), as the application poses them.
 #include <cstdint>
 #include <filesystem>
+#include <array>
 #include <vector>
 
 #include "common/result.h"
@@ -21,6 +22,9 @@ struct PartFrame {
   std::vector<uint8_t> image;    // [H, W, 3] RGB
   std::vector<uint8_t> masks;    // [parts, H, W] 0 / 255, the non-empty masks only
   std::vector<int32_t> classes;  // [parts] part class 0..8
+  // [parts][3] ground-truth part translations in the camera frame (ground_truth_part_frames
+  // only; empty for segmented frames), to judge a pose against the truth, not only against float
+  std::vector<std::array<double, 3>> t_camera;
   int parts() const { return static_cast<int>(classes.size()); }
 };
 

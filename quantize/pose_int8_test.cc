@@ -196,10 +196,12 @@ TEST_F(PoseInt8, TheShippedInt8ModelIsCloseToFloat) {
 // Measured over 12 parts: rotation median 0.95, worst 8.7 deg; translation median 1.4 cm, worst
 // 38 cm. Keeping one group float at a time (the ViT blocks, the patch embedding, the geometry
 // MLP, the keypoint or depth head, the x / y / t branches) leaves the worst part at 8.3-8.8 deg;
-// the keypoint encoding's w_sh float: 4.5 deg, w_sh and enc_proj: 2.7 deg.
+// the keypoint encoding's w_sh float: 4.5 deg, w_sh and enc_proj: 2.7 deg. Translation is judged
+// against the float model's own error on the same parts (ground truth, camera frame): measured
+// 2026-12-22, float median 39.4 cm, worst 83.0 cm; int8 median 36.7 cm, worst 84.4 cm.
 TEST_F(PoseInt8, CloseToFloatOnTheFixtureViewsParts) {
   ASSERT_TRUE(quantized_);
-  std::vector<double> angles, shifts;
+  std::vector<double> angles, shifts, float_errors, int8_errors;  // translation errors against the truth
   for (const char* s : {"/tests/fixtures/tiny/test-seen", "/tests/fixtures/tiny/test-unseen"}) {
     Result<PartFrames> frames = ground_truth_part_frames(ts::source_dir() + s, kMaxParts, 8);
     ASSERT_TRUE(frames.ok()) << frames.error().message;
@@ -221,6 +223,9 @@ TEST_F(PoseInt8, CloseToFloatOnTheFixtureViewsParts) {
       for (int p = 0; p < parts; ++p) {
         angles.push_back(angle_deg(rq + 9 * p, rf + 9 * p));
         shifts.push_back(std::hypot(tq[3 * p] - tf[3 * p], tq[3 * p + 1] - tf[3 * p + 1], tq[3 * p + 2] - tf[3 * p + 2]));
+        const std::array<double, 3>& g = frame.t_camera[size_t(p)];
+        float_errors.push_back(std::hypot(tf[3 * p] - g[0], tf[3 * p + 1] - g[1], tf[3 * p + 2] - g[2]));
+        int8_errors.push_back(std::hypot(tq[3 * p] - g[0], tq[3 * p + 1] - g[1], tq[3 * p + 2] - g[2]));
       }
     }
   }
@@ -234,9 +239,18 @@ TEST_F(PoseInt8, CloseToFloatOnTheFixtureViewsParts) {
   std::printf("pose int8 vs float over %zu fixture parts: rotation median %.3f, worst %.3f deg; translation median "
               "%.4f, worst %.4f m\n",
               angles.size(), median(angles), worst, median(shifts), worst_t);
+  const double float_worst = *std::max_element(float_errors.begin(), float_errors.end());
+  const double int8_worst = *std::max_element(int8_errors.begin(), int8_errors.end());
+  std::printf("translation error against the truth: float median %.4f, worst %.4f m; int8 median %.4f, worst %.4f m\n",
+              median(float_errors), float_worst, median(int8_errors), int8_worst);
   EXPECT_LE(median(angles), 1.5);
   EXPECT_LE(worst, 12.0);
   EXPECT_LE(median(shifts), 0.03);
+  // Quantization costs at most 3 cm of the median error and 10 cm of the worst part's, and no
+  // part moves from float by more than half of float's own worst error.
+  EXPECT_LE(median(int8_errors), median(float_errors) + 0.03);
+  EXPECT_LE(int8_worst, float_worst + 0.10);
+  EXPECT_LE(worst_t, 0.5 * float_worst);
 }
 
 // Repeated runs of the int8 stage with the live count going parts, 1, parts, 0, parts.
