@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -114,30 +115,69 @@ struct LoopRun {
   int64_t t0 = 0;
 };
 
+// A service manager's notify socket in a temporary folder, named by NOTIFY_SOCKET with
+// WATCHDOG_USEC while it lives.
+class FakeManager {
+ public:
+  FakeManager(const char* what, const char* watchdog_usec)
+      : dir_(std::filesystem::temp_directory_path() /
+             ("dfgap-health-" + std::string(what) + "-" + std::to_string(::getpid()))),
+        fd_(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0)) {
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    const std::string path = (dir_ / "notify").string();
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
+    const timeval wait{0, 100000};
+    bound_ = ::bind(fd_.get(), reinterpret_cast<sockaddr*>(&address), sizeof address) == 0 &&
+             ::setsockopt(fd_.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait) == 0;
+    ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
+    ::setenv("WATCHDOG_USEC", watchdog_usec, 1);
+  }
+  ~FakeManager() {
+    ::unsetenv("NOTIFY_SOCKET");
+    ::unsetenv("WATCHDOG_USEC");
+    std::filesystem::remove_all(dir_);
+  }
+  bool bound() const { return bound_; }
+  // One message, or nothing after 100 ms.
+  std::optional<std::string> receive() const {
+    char message[1024];
+    const ssize_t got = ::recv(fd_.get(), message, sizeof message, 0);
+    if (got <= 0) return std::nullopt;
+    return std::string(message, size_t(got));
+  }
+  // What has come, without waiting.
+  std::vector<std::string> drain() const {
+    std::vector<std::string> out;
+    char message[1024];
+    for (ssize_t got; (got = ::recv(fd_.get(), message, sizeof message, MSG_DONTWAIT)) > 0;)
+      out.emplace_back(message, size_t(got));
+    return out;
+  }
+
+ private:
+  std::filesystem::path dir_;
+  UniqueFd fd_;
+  bool bound_ = false;
+};
+
 // The real loop over `source` until it ends, with the health check and a notify socket listening.
-LoopRun run_loop(camera::FrameSource& source, const std::filesystem::path& dir) {
+LoopRun run_loop(camera::FrameSource& source) {
   LoopRun run;
-  const std::string socket_path = (dir / "notify").string();
-  UniqueFd manager(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
-  EXPECT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
-  const timeval wait{0, 100000};
-  EXPECT_EQ(::setsockopt(manager.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait), 0);
+  const FakeManager manager("loop", "1000000");  // keep-alives every 0.5 s
+  EXPECT_TRUE(manager.bound());
   std::mutex mu;
   std::atomic<bool> reading{true};
   std::thread reader([&] {
-    char message[1024];
     while (reading) {
-      const ssize_t got = ::recv(manager.get(), message, sizeof message - 1, 0);
-      if (got <= 0) continue;
+      std::optional<std::string> message = manager.receive();
+      if (!message) continue;
       std::lock_guard lock(mu);
-      run.received.push_back({monotonic_ns(), std::string(message, size_t(got))});
+      run.received.push_back({monotonic_ns(), std::move(*message)});
     }
   });
-  ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
-  ::setenv("WATCHDOG_USEC", "1000000", 1);  // keep-alives every 0.5 s
   const ServiceNotifier notifier;
 
   EdgeConfig config = default_config();
@@ -170,8 +210,6 @@ LoopRun run_loop(camera::FrameSource& source, const std::filesystem::path& dir) 
   std::this_thread::sleep_for(milliseconds(200));
   reading = false;
   reader.join();
-  ::unsetenv("NOTIFY_SOCKET");
-  ::unsetenv("WATCHDOG_USEC");
   return run;
 }
 
@@ -200,7 +238,7 @@ TEST(ServiceHealth, KeepalivesGoOnWhileTheCameraIsSilent) {
   replay.paced = true;
   auto src = camera::ReplaySource::open(replay);
   ASSERT_TRUE(src.ok()) << src.error().message;
-  const LoopRun run = run_loop(**src, dir);
+  const LoopRun run = run_loop(**src);
   std::filesystem::remove_all(dir);
 
   ASSERT_GE(run.processed_ns.size(), 2u);
@@ -240,7 +278,7 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCaptureThreadHangsAndComeBackAfter) {
   auto src = camera::ReplaySource::open(replay);
   ASSERT_TRUE(src.ok()) << src.error().message;
   HangingSource hanging(**src, kFramesEachSide, kSilenceMs);
-  const LoopRun run = run_loop(hanging, dir);
+  const LoopRun run = run_loop(hanging);
   std::filesystem::remove_all(dir);
 
   const int64_t hang_from = hanging.hang_from_ns, hang_to = hanging.hang_to_ns;
@@ -268,49 +306,12 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCaptureThreadHangsAndComeBackAfter) {
   EXPECT_GE(after.size(), 2u);
 }
 
-// A service manager's notify socket in a temporary folder, named by NOTIFY_SOCKET with
-// WATCHDOG_USEC 400000 (keep-alives every 0.2 s) while it lives.
-class FakeManager {
- public:
-  explicit FakeManager(const char* what)
-      : dir_(std::filesystem::temp_directory_path() /
-             ("dfgap-health-" + std::string(what) + "-" + std::to_string(::getpid()))),
-        fd_(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0)) {
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    const std::string path = (dir_ / "notify").string();
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
-    bound_ = ::bind(fd_.get(), reinterpret_cast<sockaddr*>(&address), sizeof address) == 0;
-    ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
-    ::setenv("WATCHDOG_USEC", "400000", 1);
-  }
-  ~FakeManager() {
-    ::unsetenv("NOTIFY_SOCKET");
-    ::unsetenv("WATCHDOG_USEC");
-    std::filesystem::remove_all(dir_);
-  }
-  bool bound() const { return bound_; }
-  std::vector<std::string> drain() const {
-    std::vector<std::string> out;
-    char message[1024];
-    for (ssize_t got; (got = ::recv(fd_.get(), message, sizeof message, 0)) > 0;) out.emplace_back(message, size_t(got));
-    return out;
-  }
-
- private:
-  std::filesystem::path dir_;
-  UniqueFd fd_;
-  bool bound_ = false;
-};
-
 // Triggered and idle: the inference thread's empty trigger waits keep the keep-alives going, until
 // the trigger input dies (a GPIO trigger thread ended on an error): no trigger can come any more,
 // so they stop and a status line says why. The loop's passes are given by hand; the notifier and
 // its socket, the handshake and its heartbeat are the real ones.
 TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
-  FakeManager manager("gpio");
+  FakeManager manager("gpio", "400000");  // keep-alives every 0.2 s
   ASSERT_TRUE(manager.bound());
   const auto drain = [&] { return manager.drain(); };
   const ServiceNotifier notifier;  // sd_notify reads NOTIFY_SOCKET on each send: unset at the end
@@ -363,7 +364,7 @@ TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
 // notifier and handshake (keep-alives every 0.2 s); the passes are given by hand.
 template <class Pass>
 std::vector<std::string> statuses_after_ready(LoopProgress p, Pass pass) {
-  FakeManager manager("by-hand");
+  FakeManager manager("by-hand", "400000");  // keep-alives every 0.2 s
   EXPECT_TRUE(manager.bound());
   const ServiceNotifier notifier;
   plc::HandshakeConfig hc;
