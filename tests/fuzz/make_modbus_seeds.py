@@ -8,13 +8,8 @@ import struct
 import sys
 
 
-def crc16(data: bytes) -> bytes:
-    crc = 0xFFFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = (crc >> 1) ^ 0xA001 if crc & 1 else crc >> 1
-    return struct.pack("<H", crc)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "plc"))
+from peer import crc16  # noqa: E402  (the Modbus test peers' CRC)
 
 
 def read(fc: int, address: int, count: int) -> bytes:

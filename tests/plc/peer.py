@@ -112,6 +112,16 @@ def read_pdu(address, count, function=3):
     return struct.pack(">BHH", function, address, count)
 
 
+def crc16(frame):
+    """Modbus RTU's CRC of a frame, as the two bytes that end it."""
+    crc = 0xFFFF
+    for b in frame:
+        crc ^= b
+        for _ in range(8):
+            crc = (crc >> 1) ^ 0xA001 if crc & 1 else crc >> 1
+    return struct.pack("<H", crc)
+
+
 def connect(port, timeout=3.0, source=None):
     s = socket.create_connection(("127.0.0.1", port), timeout=timeout, source_address=source)
     s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)

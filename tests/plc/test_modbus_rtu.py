@@ -3,7 +3,6 @@ end, mbpoll and pymodbus's serial client talk on the other (docs/modbus.md). Run
 (plc_modbus_rtu) with DFGAP_PLC_DEMO set."""
 import os
 import signal
-import struct
 import subprocess
 import tempfile
 import time
@@ -12,18 +11,9 @@ import unittest
 from pymodbus.client import ModbusSerialClient
 
 import peer
-from peer import Demo, mbpoll, mbpoll_values
+from peer import Demo, crc16, mbpoll, mbpoll_values
 
 peer.require_tools("mbpoll", "socat")
-
-
-def crc16(frame):
-    crc = 0xFFFF
-    for b in frame:
-        crc ^= b
-        for _ in range(8):
-            crc = (crc >> 1) ^ 0xA001 if crc & 1 else crc >> 1
-    return struct.pack("<H", crc)
 
 
 class PtyPair:
