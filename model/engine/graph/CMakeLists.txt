@@ -1,6 +1,6 @@
 # The DFGAP graph assembled from the engine's pieces: weights by state_dict name, batch norms
 # folded at setup, one planned arena, the reference kernels per step.
-add_library(dfgap_engine_graph graph.cc layers.cc int8_layer.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc
+add_library(dfgap_engine_graph graph.cc backend.cc layers.cc int8_layer.cc rolling_unet.cc mixture.cc segmentation.cc rpn.cc
             live_rows.cc roi_pool.cc box_head.cc mask_head.cc part_masks.cc
             live_parts.cc live_layers.cc vit.cc pose.cc part_crops.cc)
 target_link_libraries(dfgap_engine_graph PUBLIC dfgap_engine_core dfgap_engine_ops dfgap_engine_xnnpack dfgap_detect

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "model/engine/batch_norm_fold.h"
+#include "model/engine/graph/backend.h"
 #include "model/engine/graph/int8_layer.h"
 #include "model/engine/ops/activation.h"
 #include "model/engine/ops/elementwise.h"
@@ -14,6 +15,10 @@
 #include "model/engine/ops/pool.h"
 #include "model/engine/ops/resize.h"
 #include "model/engine/ops/xnnpack/conv2d.h"
+#include "model/engine/ops/xnnpack/elementwise.h"
+#include "model/engine/ops/xnnpack/linear.h"
+#include "model/engine/ops/xnnpack/pool.h"
+#include "model/engine/ops/xnnpack/resize.h"
 
 namespace dfgap::engine::graph {
 namespace {
@@ -90,21 +95,15 @@ Result<TensorId> Layers::conv(const std::string& conv, const std::string& bn, Te
   const TensorId y = graph.tensor(conv, *out_shape);
   const bool biased = bias.data != nullptr;
   if (quantizable != nullptr) quantizable->push_back({conv, bn, false, x, y, graph.step_count(), p, wt, bias, -1, {}});
-  if (xnnpack != nullptr) {
-    const ops::xnn::ThreadPool* pool = xnnpack;
-    graph.step_at_build(conv, {x}, {y}, [=](std::span<const Tensor> v) -> Result<Step> {
-      Result<ops::xnn::Operator> op = ops::xnn::conv2d_f32(*pool, p, v[static_cast<size_t>(x)], wt,
-                                                           biased ? &bias : nullptr, v[static_cast<size_t>(y)]);
-      if (!op) return op.error();
-      // Shared: a Step must be copyable, the operator is not.
-      auto shared = std::make_shared<ops::xnn::Operator>(std::move(*op));
-      return Step([shared](std::span<const Tensor>) { return shared->run(); });
-    });
-    return y;
-  }
-  graph.step(conv, {x}, {y}, [=](std::span<const Tensor> v) {
-    return ops::conv2d_ref(p, v[static_cast<size_t>(x)], wt, biased ? &bias : nullptr, v[static_cast<size_t>(y)]);
-  });
+  add_backend_step(
+      *this, conv, {x}, {y},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        return ops::xnn::conv2d_f32(pool, p, v[static_cast<size_t>(x)], wt, biased ? &bias : nullptr,
+                                    v[static_cast<size_t>(y)]);
+      },
+      [=](std::span<const Tensor> v) {
+        return ops::conv2d_ref(p, v[static_cast<size_t>(x)], wt, biased ? &bias : nullptr, v[static_cast<size_t>(y)]);
+      });
   return y;
 }
 
@@ -117,9 +116,12 @@ static Result<TensorId> add_linear(Layers& l, const std::string& fc, const std::
   out[out.rank - 1] = w.shape[0];
   const TensorId y = l.graph.tensor(fc, out);
   if (l.quantizable != nullptr) l.quantizable->push_back({fc, bn, true, x, y, l.graph.step_count(), {}, w, b, -1, {}});
-  l.graph.step(fc, {x}, {y}, [=](std::span<const Tensor> v) {
-    return ops::linear_ref(v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]);
-  });
+  add_backend_step(
+      l, fc, {x}, {y},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        return ops::xnn::linear_f32(pool, v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]);
+      },
+      [=](std::span<const Tensor> v) { return ops::linear_ref(v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]); });
   return y;
 }
 
@@ -192,10 +194,16 @@ static Result<TensorId> pool(Layers& l, const char* what, int k, TensorId x, boo
   s[2] /= k;
   const TensorId y = l.graph.tensor(l.graph.name(x) + "." + what, s);
   const ops::Pool2dParams p{k, k};
-  l.graph.step(what, {x}, {y}, [=](std::span<const Tensor> v) {
-    const Tensor &in = v[static_cast<size_t>(x)], &out = v[static_cast<size_t>(y)];
-    return max ? ops::max_pool2d_ref(p, in, out) : ops::avg_pool2d_ref(p, in, out);
-  });
+  add_backend_step(
+      l, what, {x}, {y},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        const Tensor &in = v[static_cast<size_t>(x)], &out = v[static_cast<size_t>(y)];
+        return max ? ops::xnn::max_pool2d_f32(pool, p, in, out) : ops::xnn::avg_pool2d_f32(pool, p, in, out);
+      },
+      [=](std::span<const Tensor> v) {
+        const Tensor &in = v[static_cast<size_t>(x)], &out = v[static_cast<size_t>(y)];
+        return max ? ops::max_pool2d_ref(p, in, out) : ops::avg_pool2d_ref(p, in, out);
+      });
   return y;
 }
 
@@ -207,16 +215,21 @@ Result<TensorId> Layers::upsample2(TensorId x) {
   s[1] *= 2;
   s[2] *= 2;
   const TensorId y = graph.tensor(graph.name(x) + ".up", s);
-  graph.step("upsample", {x}, {y}, [=](std::span<const Tensor> v) {
-    return ops::resize_bilinear2x_ref(v[static_cast<size_t>(x)], v[static_cast<size_t>(y)]);
-  });
+  add_backend_step(
+      *this, "upsample", {x}, {y},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        return ops::xnn::resize_bilinear2x_f32(pool, v[static_cast<size_t>(x)], v[static_cast<size_t>(y)]);
+      },
+      [=](std::span<const Tensor> v) {
+        return ops::resize_bilinear2x_ref(v[static_cast<size_t>(x)], v[static_cast<size_t>(y)]);
+      });
   return y;
 }
 
 Result<TensorId> Layers::roll(TensorId x, ops::RollAxis axis, int sign) {
   const TensorId y = graph.tensor(graph.name(x) + (axis == ops::RollAxis::kH ? ".roll_h" : ".roll_w"), graph.shape(x));
   graph.step("channel_roll", {x}, {y}, [=](std::span<const Tensor> v) {
-    return ops::channel_roll_ref(v[static_cast<size_t>(x)], axis, sign, v[static_cast<size_t>(y)]);
+    return ops::channel_roll(v[static_cast<size_t>(x)], axis, sign, v[static_cast<size_t>(y)]);
   });
   return y;
 }
@@ -227,21 +240,32 @@ Result<TensorId> Layers::concat(TensorId a, TensorId b) {
   if (s.rank != sb.rank) return Error{"concat " + graph.name(a) + ", " + graph.name(b) + ": ranks differ"};
   s[s.rank - 1] += sb[sb.rank - 1];
   const TensorId y = graph.tensor("cat(" + graph.name(a) + ", " + graph.name(b) + ")", s);
-  graph.step("concat", {a, b}, {y}, [=](std::span<const Tensor> v) {
-    return ops::concat_channels_ref(v[static_cast<size_t>(a)], v[static_cast<size_t>(b)], v[static_cast<size_t>(y)]);
-  });
+  add_backend_step(
+      *this, "concat", {a, b}, {y},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        return ops::xnn::concat_channels_f32(pool, v[static_cast<size_t>(a)], v[static_cast<size_t>(b)],
+                                             v[static_cast<size_t>(y)]);
+      },
+      [=](std::span<const Tensor> v) {
+        return ops::concat_channels_ref(v[static_cast<size_t>(a)], v[static_cast<size_t>(b)], v[static_cast<size_t>(y)]);
+      });
   return y;
 }
 
 void Layers::add_into(TensorId a, TensorId b) {
-  graph.step("add", {a, b}, {a}, [=](std::span<const Tensor> v) {
-    return ops::add_ref(v[static_cast<size_t>(a)], v[static_cast<size_t>(b)], v[static_cast<size_t>(a)]);
-  });
+  add_backend_step(
+      *this, "add", {a, b}, {a},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        return ops::xnn::add_f32(pool, v[static_cast<size_t>(a)], v[static_cast<size_t>(b)], v[static_cast<size_t>(a)]);
+      },
+      [=](std::span<const Tensor> v) {
+        return ops::add_ref(v[static_cast<size_t>(a)], v[static_cast<size_t>(b)], v[static_cast<size_t>(a)]);
+      });
 }
 
 void Layers::gelu(TensorId a) {
   graph.step("gelu", {a}, {a}, [=](std::span<const Tensor> v) {
-    return ops::gelu_ref(v[static_cast<size_t>(a)], v[static_cast<size_t>(a)]);
+    return ops::gelu(v[static_cast<size_t>(a)], v[static_cast<size_t>(a)]);
   });
 }
 

@@ -167,7 +167,7 @@ Result<TensorId> LiveLayers::layernorm(const std::string& norm, float eps, Tenso
 void LiveLayers::gelu(const std::string& name, TensorId a) {
   auto run = [=](std::span<const Tensor> v, int parts) {
     const Tensor t = leading(at(v, a), parts);
-    return ops::gelu_ref(t, t);
+    return ops::gelu(t, t);
   };
   step(name, {a}, {a}, check_f32({a}), run);
 }

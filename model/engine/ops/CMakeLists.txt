@@ -3,7 +3,7 @@
 add_library(dfgap_engine_ops check.cc conv2d.cc linear.cc quantized.cc normalization.cc activation.cc
             attention.cc channel_roll.cc resize.cc pool.cc elementwise.cc convert.cc)
 target_include_directories(dfgap_engine_ops PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(dfgap_engine_ops PUBLIC dfgap_tensor m)
+target_link_libraries(dfgap_engine_ops PUBLIC dfgap_tensor m PRIVATE Eigen3::Eigen)
 
 # Debian's libxnnpack-dev and libpthreadpool-dev ship neither CMake nor pkg-config files.
 find_path(XNNPACK_INCLUDE_DIR xnnpack.h REQUIRED)

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Core>
+#include <unsupported/Eigen/SpecialFunctions>
+
 #include "model/engine/ops/check.h"
 
 namespace dfgap::engine::ops {
@@ -22,6 +25,17 @@ Status gelu_ref(const Tensor& input, const Tensor& output) {
   return map(input, output, "gelu", [](float x) {
     return x * 0.5f * (1.0f + std::erf(x * static_cast<float>(M_SQRT1_2)));
   });
+}
+
+Status gelu(const Tensor& input, const Tensor& output) {
+  if (Status s = check_tensor(input, DType::kF32, -1, "gelu"); !s) return s;
+  if (Status s = check_tensor(output, DType::kF32, -1, "gelu"); !s) return s;
+  if (Status s = check_shape(output, input.shape, "gelu"); !s) return s;
+  const auto n = static_cast<Eigen::Index>(input.shape.elements());
+  const Eigen::Map<const Eigen::ArrayXf> x(input.as<const float>(), n);
+  Eigen::Map<Eigen::ArrayXf> y(output.as<float>(), n);
+  y = x * 0.5f * (1.0f + (x * static_cast<float>(M_SQRT1_2)).erf());
+  return Status::Ok();
 }
 
 Status sigmoid_ref(const Tensor& input, const Tensor& output) {

@@ -8,6 +8,9 @@ namespace dfgap::engine::ops {
 
 // Exact GELU, x * 0.5 * (1 + erf(x / sqrt(2))): torch's default (approximate="none").
 Status gelu_ref(const Tensor& input, const Tensor& output);
+// The same through Eigen's vectorized erf (a rational fit good to a few ulp): std::erf per
+// element was most of the Rolling-UNet's GELU time. Checked against gelu_ref.
+Status gelu(const Tensor& input, const Tensor& output);
 Status sigmoid_ref(const Tensor& input, const Tensor& output);
 Status exp_ref(const Tensor& input, const Tensor& output);
 Status relu_ref(const Tensor& input, const Tensor& output);

@@ -12,5 +12,8 @@ enum class RollAxis { kH, kW };
 
 // input and output [N, H, W, C], distinct views.
 Status channel_roll_ref(const Tensor& input, RollAxis axis, int sign, const Tensor& output);
+// The same with each channel's shift stepped along the channels instead of a modulo per element,
+// and the row offsets hoisted; checked against channel_roll_ref.
+Status channel_roll(const Tensor& input, RollAxis axis, int sign, const Tensor& output);
 
 }  // namespace dfgap::engine::ops

@@ -28,6 +28,23 @@ TEST(ChannelRollRef, BitExactWithRollingUnet) {
 TEST(ChannelRollRef, RefusesInPlace) {
   Owned<float> x(Shape{1, 2, 2, 3});
   EXPECT_FALSE(channel_roll_ref(x.t, RollAxis::kH, 1, x.t).ok());
+  EXPECT_FALSE(channel_roll(x.t, RollAxis::kH, 1, x.t).ok());
+}
+
+// Bit-exact (a copy): batches, more channels than positions (shifts wrap several times), shifts
+// larger than the axis, both signs and axes.
+TEST(ChannelRoll, MatchesTheReference) {
+  std::mt19937 rng(3);
+  for (const Shape& s : {Shape{2, 4, 5, 11}, Shape{1, 8, 8, 64}, Shape{1, 1, 3, 7}, Shape{1, 6, 2, 1}})
+    for (RollAxis axis : {RollAxis::kH, RollAxis::kW})
+      for (int sign : {1, -1, 3, -7, 0}) {
+        Owned<float> x(s), want(s), got(s);
+        testing::fill_uniform(x, rng, -1.0, 1.0);
+        ASSERT_TRUE(channel_roll_ref(x.t, axis, sign, want.t).ok());
+        ASSERT_TRUE(channel_roll(x.t, axis, sign, got.t).ok());
+        EXPECT_EQ(got.data, want.data) << s[1] << "x" << s[2] << "x" << s[3] << " axis "
+                                       << (axis == RollAxis::kH ? "H" : "W") << " sign " << sign;
+      }
 }
 
 }  // namespace
