@@ -87,3 +87,6 @@ add_subdirectory(tests)
 
 # The dfgap-edge Debian package (docs/deployment.md).
 include(deploy/packaging.cmake)
+
+include(deploy/no_testing_links.cmake)
+dfgap_check_no_testing_links()

@@ -2,7 +2,7 @@
 # quantization, per-layer SQNR, and the C++ writer of the int8 model file (docs/quantization.md).
 add_library(dfgap_quantize activation_range.cc activation_observer.cc weight_quantization.cc model_writer.cc
             calibrator.cc int8_model.cc calibration_frames.cc float_network.cc pose_network.cc part_frames.cc)
-target_link_libraries(dfgap_quantize PUBLIC dfgap_engine_graph dfgap_dataset dfgap_camera opencv_imgproc opencv_imgcodecs)
+target_link_libraries(dfgap_quantize PUBLIC dfgap_engine_network dfgap_dataset dfgap_camera opencv_imgproc opencv_imgcodecs)
 
 add_executable(dfgap-quantize quantize_main.cc)
 target_link_libraries(dfgap-quantize PRIVATE dfgap_quantize CLI11::CLI11)

@@ -125,3 +125,19 @@ if(NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "x86_64")
   set_tests_properties(boot_service PROPERTIES TIMEOUT 2400 SKIP_RETURN_CODE 77 RESOURCE_LOCK dfgap_hil
                        FIXTURES_REQUIRED dfgap_deb LABELS boot COST 10000)
 endif()
+
+# deploy/no_testing_links.cmake, which the configure runs over the real targets, on a fixture
+# project: a product executable reaching a *_testing library must stop the configure with a
+# message naming both; without that link it configures.
+foreach(variant bad good)
+  set(_link OFF)
+  if(variant STREQUAL "bad")
+    set(_link ON)
+  endif()
+  add_test(NAME cmake_no_testing_links_${variant}
+           COMMAND ${CMAKE_COMMAND} -S ${CMAKE_SOURCE_DIR}/deploy/no_testing_links_test
+                   -B ${CMAKE_BINARY_DIR}/no_testing_links/${variant} -DLINK_TESTING=${_link})
+  set_tests_properties(cmake_no_testing_links_${variant} PROPERTIES LABELS deploy TIMEOUT 120)
+endforeach()
+set_tests_properties(cmake_no_testing_links_bad PROPERTIES PASS_REGULAR_EXPRESSION
+                     "dfgap-fixture is a product target but links the test support library[ \n]+fixture_testing")

@@ -12,7 +12,7 @@ add_library(dfgap_edge area_resize.cc log.cc slot_pipeline.cc perception.cc publ
             service.cc scoring.cc service_health.cc service_notifier.cc
             stage_histograms.cc status_feed.cc recent_log.cc jpeg_encoder.cc status_render.cc status_report.cc
             prometheus_text.cc status_page_html.cc status_server.cc status_page_start.cc)
-target_link_libraries(dfgap_edge PUBLIC dfgap_edge_config dfgap_engine_graph dfgap_part_record dfgap_eval
+target_link_libraries(dfgap_edge PUBLIC dfgap_edge_config dfgap_engine_network dfgap_part_record dfgap_eval
                       dfgap_overlay spdlog::spdlog PRIVATE PkgConfig::LIBSYSTEMD PkgConfig::HTTPLIB
                       PkgConfig::EDGE_TURBOJPEG)
 

@@ -11,16 +11,12 @@
 #include <sstream>
 
 
-#include "model/engine/graph/box_head.h"
-#include "model/engine/graph/layers.h"
-#include "model/engine/graph/mask_head.h"
 #include "model/engine/graph/part_crops.h"
 #include "model/engine/graph/part_masks.h"
 #include "model/engine/graph/pose.h"
-#include "model/engine/graph/rpn.h"
 #include "model/engine/graph/segmentation.h"
 #include "model/engine/model_file.h"
-#include "model/engine/ops/xnnpack/operator.h"
+#include "model/engine/network/network.h"
 #include "model/engine/ops/xnnpack/thread_pool.h"
 #include "model/engine/weight_block.h"
 
@@ -84,16 +80,11 @@ Result<std::unique_ptr<Perception>> Perception::create(const PerceptionOptions& 
   const bool pose_stage = std::find(stages.begin(), stages.end(), "pose") != stages.end();
   const bool build_pose = pose_stage && options.intrinsics.has_value();
   const nlohmann::json seg = file->config()["seg"];
-  const nlohmann::json pose = pose_stage ? file->config()["pose"] : nlohmann::json();
   if (!seg.contains("image_size") || !seg["image_size"].is_number_integer())
     return Error{options.model.string() + ": config seg.image_size missing"};
   impl->input_size = seg["image_size"].get<int>();
 
-  std::vector<std::string_view> modules(std::begin(kSegmentationConvModules), std::end(kSegmentationConvModules));
-  modules.insert(modules.end(), std::begin(kDetectionConvModules), std::end(kDetectionConvModules));
-  if (build_pose) modules.insert(modules.end(), std::begin(kPoseConvModules), std::end(kPoseConvModules));
-  const std::vector<std::string> convs = conv_weight_names(*file, modules);
-  Result<WeightBlock> w = WeightBlock::load(std::move(*file), convs);
+  Result<WeightBlock> w = network::load_weights(std::move(*file), true, build_pose);
   if (!w) return with_context(options.model.string(), w.error());
   impl->weights.emplace(std::move(*w));
   if (options.threads > 0) {
@@ -103,52 +94,28 @@ Result<std::unique_ptr<Perception>> Perception::create(const PerceptionOptions& 
   }
   const ops::xnn::ThreadPool* pool = impl->pool ? &*impl->pool : nullptr;
 
-  {
-    GraphBuilder b;
-    Layers l{b, *impl->weights, pool};
-    Result<SegmentationFeatures> f = add_segmentation_features(l, seg);
-    if (!f) return f.error();
-    const TensorId levels[] = {f->p2, f->p3, f->p4, f->p5};
-    Result<RpnOutputs> rpn = add_rpn(l, seg, levels);
-    if (!rpn) return rpn.error();
-    const TensorId pooled[] = {f->p2, f->p3, f->p4};  // seg_net.py's RoI heads read P2..P4
-    std::optional<float> threshold;
-    if (options.score_threshold) threshold = static_cast<float>(*options.score_threshold);
-    Result<Detections> det = add_box_head(l, seg, pooled, *rpn, threshold);
-    if (!det) return det.error();
-    Result<TensorId> probs = add_mask_head(l, seg, pooled, *det);
-    if (!probs) return probs.error();
-    Result<PartMasks> parts =
-        add_part_masks(l, impl->input_size, *det, *probs, {options.max_parts, options.height, options.width});
-    if (!parts) return parts.error();
-    for (TensorId id : {det->scores, det->labels, det->count, parts->masks, parts->detection, parts->count})
-      b.output(id);
-    Result<Graph> g = b.build(ops::xnn::kReadPadBytes, impl->weights->owned_bytes());
-    if (!g) return g.error();
-    impl->seg = std::move(*g);
-    impl->features = *f;
-    impl->det = *det;
-    impl->parts = *parts;
-  }
+  network::SegmentationOptions so;
+  so.xnnpack = pool;
+  if (options.score_threshold) so.score_threshold = static_cast<float>(*options.score_threshold);
+  so.part_masks = PartMaskOptions{options.max_parts, options.height, options.width};
+  Result<network::SegmentationGraph> seg_graph = network::build_segmentation(*impl->weights, so);
+  if (!seg_graph) return seg_graph.error();
+  impl->seg = std::move(seg_graph->graph);
+  impl->features = seg_graph->features;
+  impl->det = seg_graph->detections;
+  impl->parts = *seg_graph->parts;
   if (build_pose) {
-    GraphBuilder b;
-    Layers l{b, *impl->weights, pool};
-    const int h = options.height, wd = options.width, p = options.max_parts;
-    impl->pose_in = {b.input("image", {h, wd, 3}, DType::kU8), b.input("masks", {p, h, wd}, DType::kU8),
-                     b.input("classes", {p}, DType::kI32), b.input("count", {1}, DType::kI32)};
     const auto& k = *options.intrinsics;
-    const CameraIntrinsics cam{wd, h, k[0], k[1], k[2], k[3]};
-    Result<PartCrops> c = add_part_crops(b, pose, cam, impl->pose_in);
-    if (!c) return c.error();
-    Result<PoseOutputs> po = add_pose(l, pose, p, {c->crops, c->geometry, c->classes, c->count});
-    if (!po) return po.error();
-    for (TensorId id : {c->source, c->count, po->rotation, po->translation, po->log_var_rot, po->log_var_t})
-      b.output(id);
-    Result<Graph> g = b.build(ops::xnn::kReadPadBytes, 0);
-    if (!g) return g.error();
-    impl->pose = std::move(*g);
-    impl->crops = *c;
-    impl->pose_out = *po;
+    network::PoseOptions po;
+    po.xnnpack = pool;
+    po.max_parts = options.max_parts;
+    po.camera = CameraIntrinsics{options.width, options.height, k[0], k[1], k[2], k[3]};
+    Result<network::PoseGraph> pose_graph = network::build_pose(*impl->weights, po);
+    if (!pose_graph) return pose_graph.error();
+    impl->pose = std::move(pose_graph->graph);
+    impl->pose_in = *pose_graph->frame;
+    impl->crops = *pose_graph->crops;
+    impl->pose_out = pose_graph->outputs;
     impl->pose_built = true;
   }
   impl->resizer.emplace(options.width, options.height, impl->input_size, impl->input_size);

@@ -183,9 +183,9 @@ void ModbusRtuServer::serve() {
         continue;
       case FrameReader::kFrame: break;
     }
+    ++requests_;  // before the reply, as the TCP server: a client must see its own request counted
     const uint64_t before = responder.counters().exceptions;
     responder.answer(ctx, request, length);
-    ++requests_;
     exceptions_ += responder.counters().exceptions - before;
   }
 }

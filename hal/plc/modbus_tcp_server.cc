@@ -243,9 +243,11 @@ void ModbusTcpServer::serve(Connection& c) {
         ++dropped_malformed_;
         break;
       }
+      // Counted before the reply goes out: a client that reads the metrics after its answer
+      // must see its own request.
+      ++requests_;
       const uint64_t before = responder.counters().exceptions;
       const int answered = responder.answer(ctx, request, kMbapHeaderBytes + pdu_length);
-      ++requests_;
       exceptions_ += responder.counters().exceptions - before;
       if (answered < 0) {  // the client is gone, or stopped reading (timeout or a partial send)
         if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EMBBADDATA) ++dropped_not_reading_;

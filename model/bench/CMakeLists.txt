@@ -5,10 +5,10 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core dnn)
 add_library(dfgap_bench STATIC stages.cc timing.cc frame.cc opencv_peer.cc)
 target_link_libraries(dfgap_bench PUBLIC dfgap_engine_graph opencv_core opencv_dnn nlohmann_json::nlohmann_json)
 
-# The graph comes from the graph's test support (test_network.h), so the stages the graph's
-# builders add appear here without a change.
+# The graphs come from the product's builder (network/network.h), so the stages its layers add
+# appear here without a change.
 add_executable(dfgap-bench bench_main.cc)
-target_link_libraries(dfgap-bench PRIVATE dfgap_bench dfgap_engine_graph_testing CLI11::CLI11)
+target_link_libraries(dfgap-bench PRIVATE dfgap_bench dfgap_engine_network CLI11::CLI11)
 
 dfgap_test(bench_stages_test stages_test.cc)
 target_link_libraries(bench_stages_test PRIVATE dfgap_bench dfgap_engine_graph_testing)

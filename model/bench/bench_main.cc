@@ -21,8 +21,7 @@
 #include "model/bench/opencv_peer.h"
 #include "model/bench/stages.h"
 #include "model/bench/timing.h"
-#include "model/engine/graph/pose_test_network.h"
-#include "model/engine/graph/test_network.h"
+#include "model/engine/network/network.h"
 #include "model/engine/ops/xnnpack/operator.h"
 
 namespace {
@@ -115,14 +114,26 @@ int main(int argc, char** argv) {
     if (!f) return fail(kBadInput, f.error().message);
     frame = std::move(*f);
   }
-  namespace testing = dfgap::engine::graph::testing;
+  namespace network = dfgap::engine::network;
   const auto setup_start = std::chrono::steady_clock::now();
-  testing::HeadOptions heads;
-  heads.parts.view_height = frame.view_height;  // 0 (no frame): the network's size
-  heads.parts.view_width = frame.view_width;
-  Result<testing::SegmentationNetwork> net = testing::build_segmentation(&*pool, heads, model);
+  Result<dfgap::engine::ModelFile> file = dfgap::engine::ModelFile::open(model);
+  if (!file) return fail(kBadInput, file.error().message);
+  // One weight block read by both graphs, as the application holds it.
+  Result<dfgap::engine::WeightBlock> weights = network::load_weights(std::move(*file), true, true);
+  if (!weights) return fail(kBadInput, model + ": " + weights.error().message);
+  network::SegmentationOptions seg_options;
+  seg_options.xnnpack = &*pool;
+  // The stride-4 / stride-8 maps stay readable for the comparison with OpenCV.
+  seg_options.keep_intermediates = true;
+  seg_options.part_masks = dfgap::engine::graph::PartMaskOptions{};
+  seg_options.part_masks->view_height = frame.view_height;  // 0 (no frame): the network's size
+  seg_options.part_masks->view_width = frame.view_width;
+  Result<network::SegmentationGraph> net = network::build_segmentation(*weights, seg_options);
   if (!net) return fail(kBadInput, net.error().message);
-  Result<testing::PoseNetwork> pose = testing::build_pose(pose_parts, &*pool, model);
+  network::PoseOptions pose_options;
+  pose_options.xnnpack = &*pool;
+  pose_options.max_parts = pose_parts;
+  Result<network::PoseGraph> pose = network::build_pose(*weights, pose_options);
   if (!pose) return fail(kBadInput, pose.error().message);
   const double setup_ms = ms_of(std::chrono::steady_clock::now() - setup_start);
   const dfgap::engine::graph::Graph& graph = net->graph;
@@ -193,12 +204,11 @@ int main(int argc, char** argv) {
   const std::vector<Stage> stages = group_stages(step_names);
   const FrameTiming t = summarize(stages, timed);
   const nlohmann::json spans = our_spans(t, step_names);
-  // Each graph loaded the whole file into its own weight block; one block would hold both.
-  const size_t weight_bytes = net->weights.mapped_bytes() + net->weights.owned_bytes();
+  const size_t weight_bytes = weights->mapped_bytes() + weights->owned_bytes();
   const auto& plan = graph.plan();
   const auto& pose_plan = pose_graph.plan();
   const int32_t detections = *graph.tensor(net->detections.count).as<const int32_t>();
-  const int32_t part_masks = *graph.tensor(net->parts.count).as<const int32_t>();
+  const int32_t part_masks = *graph.tensor(net->parts->count).as<const int32_t>();
 
   std::printf("dfgap-bench: %s config, model %s\n", label.c_str(), model.c_str());
   std::printf("frame: %s, image [1, 3, %lld, %lld], %d detections, %d part masks; pose: 1 live part of %d planned\n",

@@ -18,7 +18,7 @@ set_tests_properties(GraphGolden PROPERTIES FIXTURES_SETUP graph_golden
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
 add_library(dfgap_engine_graph_testing STATIC golden.cc test_network.cc pose_test_network.cc)
-target_link_libraries(dfgap_engine_graph_testing PUBLIC dfgap_engine_graph)
+target_link_libraries(dfgap_engine_graph_testing PUBLIC dfgap_engine_graph dfgap_engine_network)
 target_compile_definitions(dfgap_engine_graph_testing PRIVATE
                            DFGAP_GRAPH_GOLDEN_FILE="${DFGAP_GRAPH_GOLDEN_DIR}/golden.dfgm")
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <memory>
 
+#include "model/engine/graph/backend.h"
 #include "model/engine/ops/convert.h"
 #include "model/engine/ops/quantized.h"
 #include "model/engine/ops/xnnpack/conv2d.h"
@@ -24,12 +25,6 @@ Result<Quantization> activation(const nlohmann::json& entry, const std::string& 
   const int64_t z = zp->get<int64_t>();
   if (z < -128 || z > 127) return Error{where + ".zero_point is " + std::to_string(z) + "; it must be in [-128, 127]"};
   return Quantization{s, static_cast<int32_t>(z), nullptr, 0};
-}
-
-// An XNNPACK operator made at build as a step; shared because a Step must be copyable.
-Step operator_step(ops::xnn::Operator op) {
-  auto shared = std::make_shared<ops::xnn::Operator>(std::move(op));
-  return [shared](std::span<const Tensor>) { return shared->run(); };
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 #pragma once
-// The PyTorch modules the DFGAP graph is made of, each added to a GraphBuilder as steps over the
-// reference kernels, with its weights found in the WeightBlock by the module's state_dict name
-// ("<module>.weight", ".bias", a batch norm's ".running_mean" ...). Everything that can be
+// The PyTorch modules the DFGAP graph is made of, each added to a GraphBuilder as steps (on
+// XNNPACK or the reference kernels: backend.h), with its weights found in the WeightBlock by the
+// module's state_dict name ("<module>.weight", ".bias", a batch norm's ".running_mean" ...).
+// Everything that can be
 // decided from the weights is decided here, at setup: batch norms are folded, shapes checked.
 // The WeightBlock must outlive the graph (steps read its views in place).
 #include <span>
@@ -41,8 +42,8 @@ struct QuantizableLayer {
 struct Layers {
   GraphBuilder& graph;
   const WeightBlock& weights;
-  // When set, convolutions run as XNNPACK operators on this pool (created at build with the
-  // arena addresses; weights packed then); otherwise on the reference kernel.
+  // When set, the layers XNNPACK has run as its operators on this pool (backend.h: made at build
+  // with the arena addresses, weights packed then); otherwise on the reference kernels.
   const ops::xnn::ThreadPool* xnnpack = nullptr;
   // When set, every float convolution and linear layer added is recorded here (the quantizer's
   // calibration).

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <memory>
 
+#include "model/engine/graph/backend.h"
 #include "model/engine/graph/int8_layer.h"
 #include "model/engine/ops/convert.h"
 #include "model/engine/ops/linear.h"
@@ -24,12 +25,6 @@ Tensor first_rows(const Tensor& t, int64_t rows) {
 Status check_count(const Tensor& count, const std::string& name) {
   if (count.dtype != DType::kI32 || !(count.shape == Shape{1})) return Error{name + ": the count must be int32 [1]"};
   return Status::Ok();
-}
-
-Step operator_step(ops::xnn::Operator op) {
-  // Shared: a Step must be copyable, the operator is not.
-  auto shared = std::make_shared<ops::xnn::Operator>(std::move(op));
-  return [shared](std::span<const Tensor>) { return shared->run(); };
 }
 
 // The float kernel of a layer over views checked at build: (x, y) of the live rows.

@@ -5,6 +5,7 @@
 
 #include "model/engine/detect/mask_head.h"
 #include "model/engine/detect/xnnpack/mask_head.h"
+#include "model/engine/graph/backend.h"
 #include "model/engine/graph/live_rows.h"
 #include "model/engine/graph/roi_pool.h"
 
@@ -71,8 +72,7 @@ Result<TensorId> add_mask_head(Layers& l, const nlohmann::json& seg, std::span<c
     if (pool != nullptr) {  // the whole batch, as live_rows_conv on XNNPACK
       Result<ops::xnn::Operator> op = detect::xnn::deconv2x2_relu(*pool, xv, wup_t, bup_t, yv);
       if (!op) return with_context("seg.det.conv5_mask", op.error());
-      auto shared = std::make_shared<ops::xnn::Operator>(std::move(*op));
-      return Step([shared](std::span<const Tensor>) { return shared->run(); });
+      return operator_step(std::move(*op));
     }
     const float* src = xv.as<const float>();
     float* dst = yv.as<float>();

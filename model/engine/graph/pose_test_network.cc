@@ -3,34 +3,26 @@
 #include <cstring>
 
 #include "model/engine/graph/golden.h"
-#include "model/engine/ops/xnnpack/operator.h"
+#include "model/engine/network/network.h"
 
 namespace dfgap::engine::graph::testing {
 
 Result<PoseNetwork> build_pose(int max_parts, const ops::xnn::ThreadPool* xnnpack, const std::string& model) {
   Result<ModelFile> file = ModelFile::open(model.empty() ? weights_path() : model);
   if (!file) return file.error();
-  const nlohmann::json pose = file->config()["pose"];
-  const std::vector<std::string> convs = conv_weight_names(*file, kPoseConvModules);
-  Result<WeightBlock> w = WeightBlock::load(std::move(*file), convs);
+  Result<WeightBlock> w = network::load_weights(std::move(*file), false, true);
   if (!w) return w.error();
+  const nlohmann::json pose = w->file().config()["pose"];
   PoseNetwork out{std::move(*w), Graph{}, pose, {}, {}};
-  GraphBuilder b;
-  Layers l{b, out.weights, xnnpack};
-  const int64_t c = pose.at("crop_size").get<int64_t>();
-  out.inputs.crops = b.input("pose.crop", Shape{max_parts, c, c, 3});
-  out.inputs.geometry = b.input("pose.geometry", Shape{max_parts, 4});
-  out.inputs.classes = b.input("pose.cls", Shape{max_parts}, DType::kI32);
-  out.inputs.count = b.input("pose.count", Shape{1}, DType::kI32);
-  Result<PoseOutputs> p = add_pose(l, pose, max_parts, out.inputs);
-  if (!p) return p.error();
-  for (TensorId id : {p->vit.tokens, p->keypoints, p->depths, p->points, p->encoding, p->rotation, p->translation,
-                      p->log_var_rot, p->log_var_t})
-    b.output(id);
-  Result<Graph> g = b.build(ops::xnn::kReadPadBytes, out.weights.owned_bytes());
-  if (!g) return g.error();
-  out.graph = std::move(*g);
-  out.outputs = *p;
+  network::PoseOptions o;
+  o.xnnpack = xnnpack;
+  o.max_parts = max_parts;
+  o.keep_intermediates = true;
+  Result<network::PoseGraph> net = network::build_pose(out.weights, o);
+  if (!net) return net.error();
+  out.graph = std::move(net->graph);
+  out.inputs = net->inputs;
+  out.outputs = net->outputs;
   return out;
 }
 
