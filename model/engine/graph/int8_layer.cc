@@ -85,29 +85,21 @@ using Int8Kernel = std::function<Result<Step>(const Tensor& xq, const Tensor& yq
 TensorId add_int8_steps(Layers& l, const std::string& m, TensorId x, const Shape& out_shape, const Int8LayerQuantization& q,
                         Int8Kernel kernel) {
   const TensorId xq = l.graph.tensor(m + ".input_q", l.graph.shape(x), DType::kI8, q.input);
-  if (l.xnnpack != nullptr) {
-    const ops::xnn::ThreadPool* pool = l.xnnpack;
-    l.graph.step_at_build(m + ".quantize", {x}, {xq}, [=](std::span<const Tensor> v) -> Result<Step> {
-      Result<ops::xnn::Operator> op = ops::xnn::quantize_f32(*pool, at(v, x), at(v, xq));
-      if (!op) return op.error();
-      return operator_step(std::move(*op));
-    });
-  } else {
-    l.graph.step(m + ".quantize", {x}, {xq}, [=](std::span<const Tensor> v) { return ops::quantize_ref(at(v, x), at(v, xq)); });
-  }
+  add_backend_step(
+      l, m + ".quantize", {x}, {xq},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        return ops::xnn::quantize_f32(pool, at(v, x), at(v, xq));
+      },
+      [=](std::span<const Tensor> v) { return ops::quantize_ref(at(v, x), at(v, xq)); });
   const TensorId yq = l.graph.tensor(m + ".q", out_shape, DType::kI8, q.output);
   l.graph.step_at_build(m, {xq}, {yq}, [=](std::span<const Tensor> v) { return kernel(at(v, xq), at(v, yq)); });
   const TensorId y = l.graph.tensor(m, out_shape);
-  if (l.xnnpack != nullptr) {
-    const ops::xnn::ThreadPool* pool = l.xnnpack;
-    l.graph.step_at_build(m + ".dequantize", {yq}, {y}, [=](std::span<const Tensor> v) -> Result<Step> {
-      Result<ops::xnn::Operator> op = ops::xnn::dequantize_f32(*pool, at(v, yq), at(v, y));
-      if (!op) return op.error();
-      return operator_step(std::move(*op));
-    });
-  } else {
-    l.graph.step(m + ".dequantize", {yq}, {y}, [=](std::span<const Tensor> v) { return ops::dequantize_ref(at(v, yq), at(v, y)); });
-  }
+  add_backend_step(
+      l, m + ".dequantize", {yq}, {y},
+      [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
+        return ops::xnn::dequantize_f32(pool, at(v, yq), at(v, y));
+      },
+      [=](std::span<const Tensor> v) { return ops::dequantize_ref(at(v, yq), at(v, y)); });
   return y;
 }
 

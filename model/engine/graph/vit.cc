@@ -89,11 +89,11 @@ Status block(LiveLayers& l, const std::string& m, int heads, TensorId x) {
   const Shape s = l.graph().shape(x);
   const int64_t tokens = s[1], dim = s[2];
   if (heads < 1 || dim % heads) return Error{m + ": " + std::to_string(dim) + " channels do not split into " + std::to_string(heads) + " heads"};
-  const TensorId scratch = l.graph().tensor(m + ".attn.scratch", Shape{tokens + dim / heads});
+  const TensorId scratch = l.graph().tensor(m + ".attn.scratch", Shape{tokens * tokens});  // one head's scores
   const TensorId a = l.graph().tensor(m + ".attn", s);
   const TensorId q = *qkv;
   auto run = [=](std::span<const Tensor> v, int parts) {
-    return ops::attention_ref(leading(at(v, q), parts), heads, at(v, scratch), leading(at(v, a), parts));
+    return ops::attention(leading(at(v, q), parts), heads, at(v, scratch), leading(at(v, a), parts));
   };
   if (l.graph().shape(q)[2] != 3 * dim) return Error{m + ".attn.qkv: not 3 x " + std::to_string(dim) + " outputs"};
   l.step(m + ".attn", {q}, {scratch, a}, l.check_f32({q, scratch, a}), run);

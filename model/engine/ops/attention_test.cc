@@ -56,6 +56,34 @@ TEST(AttentionRef, ComposedVitBlockMatchesTorch) {
   EXPECT_TRUE(testing::all_close(y.data, want.data, 1e-5, 1e-5));
 }
 
+// The pose ViT's sizes (65 tokens, 3 heads of 64) and odd ones, two batch rows.
+TEST(Attention, MatchesTheReference) {
+  std::mt19937 rng(11);
+  struct Case {
+    int64_t tokens, dim;
+    int heads;
+  };
+  for (const Case& c : {Case{65, 192, 3}, Case{7, 24, 4}, Case{1, 8, 2}, Case{33, 60, 5}}) {
+    Owned<float> qkv(Shape{2, c.tokens, 3 * c.dim}), want(Shape{2, c.tokens, c.dim}), got(want.t.shape);
+    testing::fill_uniform(qkv, rng, -2.0, 2.0);
+    Owned<float> ref_scratch(Shape{c.tokens + c.dim / c.heads}), scratch(Shape{c.tokens * c.tokens});
+    ASSERT_TRUE(attention_ref(qkv.t, c.heads, ref_scratch.t, want.t).ok());
+    ASSERT_TRUE(attention(qkv.t, c.heads, scratch.t, got.t).ok());
+    EXPECT_TRUE(testing::all_close(got.data, want.data, 1e-5, 1e-6)) << c.tokens << " tokens, " << c.heads << " heads";
+  }
+  Owned<float> qkv = block("qkv"), want = block("attention");
+  Owned<float> out(want.t.shape), scratch(Shape{7 * 7});
+  ASSERT_TRUE(attention(qkv.t, 4, scratch.t, out.t).ok());
+  EXPECT_TRUE(testing::all_close(out.data, want.data, 1e-5, 1e-6));
+}
+
+TEST(Attention, RefusesAScratchShorterThanOneHeadsScores) {
+  Owned<float> qkv(Shape{1, 5, 24}), out(Shape{1, 5, 8}), scratch(Shape{24});
+  Status s = attention(qkv.t, 2, scratch.t, out.t);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("want 25"), std::string::npos) << s.error().message;
+}
+
 TEST(AttentionRef, RefusesHeadsThatDoNotSplitAndShortScratch) {
   Owned<float> qkv(Shape{1, 3, 24}), out(Shape{1, 3, 8}), scratch(Shape{3});
   EXPECT_FALSE(attention_ref(qkv.t, 3, scratch.t, out.t).ok());  // 8 / 3
