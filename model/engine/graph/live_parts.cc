@@ -40,7 +40,7 @@ static Result<LiveOperator> adopt_live(const ops::xnn::ThreadPool& pool, xnn_sta
 }
 
 Result<LiveOperator> live_linear_f32(const ops::xnn::ThreadPool& pool, const Tensor& input, const Tensor& weights,
-                                     const Tensor* bias, const Tensor& output) {
+                                     const Tensor* bias, const Tensor& output, bool relu) {
   if (Status s = ops::check_linear(input, weights, bias, output, DType::kF32, DType::kF32, DType::kF32); !s)
     return s.error();
   if (input.shape.rank < 2) return Error{"live linear: the input needs a parts dimension before its features"};
@@ -50,7 +50,7 @@ Result<LiveOperator> live_linear_f32(const ops::xnn::ThreadPool& pool, const Ten
   xnn_operator_t raw = nullptr;
   const xnn_status cs = xnn_create_fully_connected_nc_f32(
       in, out, in, out, weights.as<const float>(), bias ? bias->as<const float>() : nullptr,
-      -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(), 0, &raw);
+      relu ? 0.0f : -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(), 0, &raw);
   const float* x = input.as<const float>();
   float* y = output.as<float>();
   pthreadpool_t threads = pool.get();
@@ -150,14 +150,16 @@ static Result<LiveOperator> live_qc8(const ops::xnn::ThreadPool& pool, const ops
 }
 
 Result<LiveOperator> live_linear_qc8(const ops::xnn::ThreadPool& pool, const Tensor& input, const Tensor& weights,
-                                     const Tensor* bias, const Tensor& output) {
+                                     const Tensor* bias, const Tensor& output, bool relu) {
   if (Status s = ops::check_linear(input, weights, bias, output, DType::kI8, DType::kI8, DType::kI32); !s)
     return s.error();
   if (input.shape.rank < 2) return Error{"live linear: the input needs a parts dimension before its features"};
   const int64_t in = weights.shape[1], out = weights.shape[0];
   Tensor w = weights;
   w.shape = Shape{out, 1, 1, in};
-  return live_qc8(pool, ops::Conv2dParams{}, 1, 1, static_cast<size_t>(in), static_cast<size_t>(out),
+  ops::Conv2dParams p;
+  p.relu = relu;
+  return live_qc8(pool, p, 1, 1, static_cast<size_t>(in), static_cast<size_t>(out),
                   rows_per_part(input, in), 1, 1, input, w, bias, output);
 }
 

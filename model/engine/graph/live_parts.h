@@ -1,7 +1,7 @@
 #pragma once
 // The pose stage runs on a batch of part crops planned for a configured maximum (the arena holds
 // the worst case) of which a count tensor says how many are live this frame; its steps work on
-// those only. Here: reading the count, views of the live rows, and XNNPACK operators whose batch
+// those only (and so do the RoI heads' layers over their live rows: live_rows.h). Here: reading the count, views of the live rows, and XNNPACK operators whose batch
 // follows the count (set up again, without allocating, when it changes).
 #include <cstdint>
 #include <functional>
@@ -46,7 +46,7 @@ class LiveOperator {
 // f32 fully connected over the last dimension (ops::linear_ref's layout), input and output
 // [parts, ..., in / out] with parts first.
 Result<LiveOperator> live_linear_f32(const ops::xnn::ThreadPool& pool, const Tensor& input, const Tensor& weights,
-                                     const Tensor* bias, const Tensor& output);
+                                     const Tensor* bias, const Tensor& output, bool relu = false);
 // f32 NHWC convolution (ops::conv2d_ref's geometry), the batch being the parts.
 Result<LiveOperator> live_conv2d_f32(const ops::xnn::ThreadPool& pool, const ops::Conv2dParams& p,
                                      const Tensor& input, const Tensor& weights, const Tensor* bias,
@@ -60,7 +60,7 @@ Result<LiveOperator> live_dequantize_f32(const ops::xnn::ThreadPool& pool, const
 // no qc8 fully connected operator: a 1x1 qc8 convolution over rows x 1 x 1 pixels is one (a
 // GEMM, no indirection buffer), as ops/xnnpack/linear.cc's linear_qc8.
 Result<LiveOperator> live_linear_qc8(const ops::xnn::ThreadPool& pool, const Tensor& input, const Tensor& weights,
-                                     const Tensor* bias, const Tensor& output);
+                                     const Tensor* bias, const Tensor& output, bool relu = false);
 // qc8 NHWC convolution (ops::conv2d_q8_ref's geometry), the batch being the parts.
 Result<LiveOperator> live_conv2d_qc8(const ops::xnn::ThreadPool& pool, const ops::Conv2dParams& p,
                                      const Tensor& input, const Tensor& weights, const Tensor* bias,

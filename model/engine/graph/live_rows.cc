@@ -3,14 +3,11 @@
 #include <algorithm>
 #include <memory>
 
-#include "model/engine/graph/backend.h"
 #include "model/engine/graph/int8_layer.h"
+#include "model/engine/graph/live_parts.h"
 #include "model/engine/ops/convert.h"
 #include "model/engine/ops/linear.h"
 #include "model/engine/ops/quantized.h"
-#include "model/engine/ops/xnnpack/conv2d.h"
-#include "model/engine/ops/xnnpack/convert.h"
-#include "model/engine/ops/xnnpack/linear.h"
 
 namespace dfgap::engine::graph {
 namespace {
@@ -29,10 +26,11 @@ Status check_count(const Tensor& count, const std::string& name) {
 
 // The float kernel of a layer over views checked at build: (x, y) of the live rows.
 using RowKernel = std::function<Status(const Tensor& x, const Tensor& y)>;
-using BatchOperator = std::function<Result<ops::xnn::Operator>(const Tensor& x, const Tensor& y)>;
+using BatchOperator = std::function<Result<LiveOperator>(const Tensor& x, const Tensor& y)>;
 
-// One layer over live rows: the XNNPACK operator over the whole batch, or the reference kernel
-// over the first count rows. `check` validates the views once at build.
+// One layer over live rows: the XNNPACK operator set up again for the count when it changed
+// (live_parts.h's LiveOperator, the rows being its parts), or the reference kernel over the
+// first count rows. `check` validates the views once at build.
 void add_live_step(Layers& l, const std::string& name, TensorId x, TensorId y, TensorId count, Shape x_view,
                    std::function<Status(const Tensor&, const Tensor&)> check, BatchOperator xnn, RowKernel ref) {
   const bool on_xnnpack = l.xnnpack != nullptr;
@@ -42,9 +40,13 @@ void add_live_step(Layers& l, const std::string& name, TensorId x, TensorId y, T
     xv.shape = x_view;
     if (Status s = check_count(cv, name); !s) return s.error();
     if (on_xnnpack) {
-      Result<ops::xnn::Operator> op = xnn(xv, yv);
+      Result<LiveOperator> op = xnn(xv, yv);
       if (!op) return with_context(name, op.error());
-      return operator_step(std::move(*op));
+      auto shared = std::make_shared<LiveOperator>(std::move(*op));  // a Step is copyable
+      const int64_t rows = xv.shape[0];
+      return Step([shared, cv, rows](std::span<const Tensor>) {
+        return shared->run(static_cast<int>(live_rows(cv, rows)));
+      });
     }
     if (Status s = check(xv, yv); !s) return with_context(name, s.error());
     return Step([=](std::span<const Tensor>) {
@@ -69,7 +71,7 @@ Result<TensorId> add_live_int8(Layers& l, const std::string& name, const DenseWe
   add_live_step(
       l, name + ".quantize", x, xq, count, x_shape,
       [](const Tensor& a, const Tensor& b) { return ops::check_convert(a, b, DType::kF32, DType::kI8); },
-      [=](const Tensor& a, const Tensor& b) { return ops::xnn::quantize_f32(*pool, a, b); },
+      [=](const Tensor& a, const Tensor& b) { return live_quantize_f32(*pool, a, b); },
       [](const Tensor& a, const Tensor& b) { return ops::quantize_ref(a, b); });
   const TensorId yq = l.graph.tensor(name + ".q", y_shape, DType::kI8, q->output);
   add_live_step(l, name, xq, yq, count, x_view, check, xnn_kernel, ref_kernel);
@@ -77,7 +79,7 @@ Result<TensorId> add_live_int8(Layers& l, const std::string& name, const DenseWe
   add_live_step(
       l, name + ".dequantize", yq, y, count, y_shape,
       [](const Tensor& a, const Tensor& b) { return ops::check_convert(a, b, DType::kI8, DType::kF32); },
-      [=](const Tensor& a, const Tensor& b) { return ops::xnn::dequantize_f32(*pool, a, b); },
+      [=](const Tensor& a, const Tensor& b) { return live_dequantize_f32(*pool, a, b); },
       [](const Tensor& a, const Tensor& b) { return ops::dequantize_ref(a, b); });
   return y;
 }
@@ -132,7 +134,7 @@ Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const Dens
   if (is_int8(w))
     return add_live_int8(
         l, name, w, x, count, x_view, y_shape,
-        [=](const Tensor& a, const Tensor& b) { return ops::xnn::linear_qc8(*pool, a, weight, &bias, b, relu); },
+        [=](const Tensor& a, const Tensor& b) { return live_linear_qc8(*pool, a, weight, &bias, b, relu); },
         [=](const Tensor& a, const Tensor& b) { return ops::linear_q8_ref(a, weight, &bias, b, relu); },
         [=](const Tensor& a, const Tensor& b) {
           return ops::check_linear(a, weight, &bias, b, DType::kI8, DType::kI8, DType::kI32);
@@ -145,7 +147,7 @@ Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const Dens
       [=](const Tensor& a, const Tensor& b) {
         return ops::check_linear(a, weight, &bias, b, DType::kF32, DType::kF32, DType::kF32);
       },
-      [=](const Tensor& a, const Tensor& b) { return ops::xnn::linear_f32(*pool, a, weight, &bias, b, relu); },
+      [=](const Tensor& a, const Tensor& b) { return live_linear_f32(*pool, a, weight, &bias, b, relu); },
       [=](const Tensor& a, const Tensor& b) { return ops::linear_ref(a, weight, &bias, b, relu); });
   return y;
 }
@@ -163,7 +165,7 @@ Result<TensorId> live_rows_conv(Layers& l, const std::string& name, const DenseW
   if (is_int8(w))
     return add_live_int8(
         l, name, w, x, count, in, *out,
-        [=](const Tensor& a, const Tensor& b) { return ops::xnn::conv2d_qc8(*pool, p, a, weight, &bias, b); },
+        [=](const Tensor& a, const Tensor& b) { return live_conv2d_qc8(*pool, p, a, weight, &bias, b); },
         [=](const Tensor& a, const Tensor& b) { return ops::conv2d_q8_ref(p, a, weight, &bias, b); },
         [=](const Tensor& a, const Tensor& b) {
           return ops::check_conv2d(p, a, weight, &bias, b, DType::kI8, DType::kI8, DType::kI32);
@@ -176,7 +178,7 @@ Result<TensorId> live_rows_conv(Layers& l, const std::string& name, const DenseW
       [=](const Tensor& a, const Tensor& b) {
         return ops::check_conv2d(p, a, weight, &bias, b, DType::kF32, DType::kF32, DType::kF32);
       },
-      [=](const Tensor& a, const Tensor& b) { return ops::xnn::conv2d_f32(*pool, p, a, weight, &bias, b); },
+      [=](const Tensor& a, const Tensor& b) { return live_conv2d_f32(*pool, p, a, weight, &bias, b); },
       [=](const Tensor& a, const Tensor& b) { return ops::conv2d_ref(p, a, weight, &bias, b); });
   return y;
 }

@@ -26,16 +26,14 @@ struct DenseWeights {
 Result<DenseWeights> dense_weights(const Layers& l, const std::string& module, int rank);
 
 // nn.Linear (weight [out, in], bias [out]) over x [rows, ...], each row flattened to its `in`
-// values -> [rows, out]: on the reference kernel over the first count rows only, or with
-// l.xnnpack on XNNPACK over the whole batch, as live_rows_conv. An int8 layer quantizes its
+// values -> [rows, out]: over the first count rows only, on the reference kernel or with
+// l.xnnpack on XNNPACK (set up again for the count when it changes, without allocating). An int8 layer quantizes its
 // input, runs the int8 kernel and dequantizes, over the same rows.
 Result<TensorId> live_rows_linear(Layers& l, const std::string& name, const DenseWeights& w, TensorId x, TensorId count,
                                   bool relu);
 
-// nn.Conv2d (weight OHWI, bias [out]) over x [rows, H, W, C]. Reference kernels: the first
-// count rows only. With l.xnnpack the operator is set up once for the whole batch (XNNPACK
-// fixes the batch at setup), so it costs the worst case every frame; the RoIAlign steps zero
-// the rows past the count, so those rows hold finite values.
+// nn.Conv2d (weight OHWI, bias [out]) over x [rows, H, W, C], the first count rows only, as
+// live_rows_linear.
 Result<TensorId> live_rows_conv(Layers& l, const std::string& name, const DenseWeights& w, TensorId x, TensorId count,
                                 ops::Conv2dParams p);
 
