@@ -35,11 +35,18 @@ find_package(spdlog 1.10 REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
-find_package(GTest REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
+# The tests need GoogleTest (libgtest-dev, one of the tests' packages: deploy/debian-packages.txt);
+# without it the product (the libraries and the programs) configures and builds, with no tests.
+find_package(GTest)
+set(DFGAP_TESTS ${GTest_FOUND})
+if(NOT DFGAP_TESTS)
+  message(NOTICE "GoogleTest (libgtest-dev) not found: the tests are left out of this build "
+                 "(bash deploy/setup.sh --all installs the tests' packages)")
+endif()
 enable_testing()
 include(GoogleTest)
 
@@ -83,7 +90,10 @@ add_subdirectory(model)
 add_subdirectory(hal)
 add_subdirectory(quantize)
 add_subdirectory(app)
-add_subdirectory(tests)
+# tests/: the tests across layers and their helpers, nothing the product needs.
+if(DFGAP_TESTS)
+  add_subdirectory(tests)
+endif()
 
 # The dfgap-edge Debian package (docs/deployment.md).
 include(deploy/packaging.cmake)

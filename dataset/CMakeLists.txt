@@ -5,5 +5,7 @@ target_include_directories(dfgap_dataset PUBLIC ${CMAKE_SOURCE_DIR} ${OpenCV_INC
 
 add_subdirectory(synth)
 
-dfgap_test(dataset_test gapart_test.cc npz_test.cc view_test.cc)
-target_link_libraries(dataset_test PRIVATE dfgap_dataset)
+if(DFGAP_TESTS)
+  dfgap_test(dataset_test gapart_test.cc npz_test.cc view_test.cc)
+  target_link_libraries(dataset_test PRIVATE dfgap_dataset)
+endif()

@@ -7,7 +7,9 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-bash deploy/setup.sh
+# The build's packages only, and only the two programs the job runs: the other tools and the tests
+# are built, in the same configuration, by the test command (deploy/test.sh).
+bash deploy/setup.sh dfgap-edge dfgap-eval
 
 fixture=tests/fixtures/tiny
 model=${DFGAP_MODEL:-model/weights/dfgap-edge-int8.dfgap}

@@ -9,7 +9,7 @@
 # Not here: the emulated-machine and boot tests (the guest runs the release binary; qemu's own
 # time is the cost, not the code), the Python model tests (no C++), the service and package
 # tests (the release .deb). Both builds go through ccache like the main one. Needs
-# deploy/setup.sh's packages (deploy/test.sh runs it first).
+# deploy/setup.sh --all's packages (deploy/test.sh installs them first).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"

@@ -1,12 +1,24 @@
 #!/usr/bin/env bash
-# Installs the Debian packages of deploy/debian-packages.txt (apt-get update only when something
-# is missing), then configures and builds into build/ (--packages-only: stops before the build).
-# Safe to run again. Warnings are errors when CI is set.
+# Installs the Debian packages of deploy/build-packages.txt, what the build and the main job need
+# (--all: deploy/debian-packages.txt's too, what only the tests and the training need; apt-get
+# update only when something is missing), then configures build/ and builds the TARGETs given
+# (all without any; --packages-only: stops before the build). Safe to run again.
+# Usage: deploy/setup.sh [--all] [--packages-only] [TARGET...]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
-mapfile -t wanted < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' -e 's/[[:space:]]*$//' deploy/debian-packages.txt)
+lists=(deploy/build-packages.txt)
+packages_only=0
+targets=()
+for arg; do
+  case $arg in
+    --all) lists+=(deploy/debian-packages.txt) ;;
+    --packages-only) packages_only=1 ;;
+    *) targets+=("$arg") ;;
+  esac
+done
+mapfile -t wanted < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' -e 's/[[:space:]]*$//' "${lists[@]}")
 # Installed packages and what they provide: a wanted package provided by an installed one counts
 # (NodeSource's nodejs provides npm and conflicts with Debian's).
 present=$(dpkg-query -W -f='${db:Status-Abbrev}|${Package}|${Provides}\n' 2>/dev/null |
@@ -20,7 +32,9 @@ sudo=""
 if ((${#missing[@]})); then
   echo "setup: installing ${missing[*]}"
   $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  # apt's own summary of what it downloads and unpacks, without its per-package lines.
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}" |
+    { grep -E '^(Need to get|After this operation)' || true; }
 fi
 
 # torch finds BLAS through the alternatives system; pin OpenBLAS (the reference BLAS is ~10x slower).
@@ -32,10 +46,8 @@ for lib in libblas.so.3 liblapack.so.3; do
   fi
 done
 
-[ "${1:-}" = --packages-only ] && exit 0
+[ "$packages_only" = 1 ] && exit 0
 
-werror=OFF
-[ -n "${CI:-}" ] && werror=ON
 launcher=()
 if command -v ccache >/dev/null; then
   # A clean clone rebuilds everything (CI does on every stop); with the paths relative to the
@@ -43,5 +55,8 @@ if command -v ccache >/dev/null; then
   export CCACHE_BASEDIR=$root
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR="$werror" "${launcher[@]}" --log-level=WARNING
-cmake --build build -j"$(nproc)"
+# Warnings are errors in every run, not only in CI: one configuration, so the main job and the
+# test command after it rebuild nothing (Debian 12's GCC 12 builds the project without warnings).
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR=ON "${launcher[@]}" --log-level=NOTICE
+((${#targets[@]} == 0)) || targets=(--target "${targets[@]}")
+cmake --build build -j"$(nproc)" "${targets[@]}"

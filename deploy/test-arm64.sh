@@ -3,7 +3,7 @@
 # tests; docs/deployment.md#arm64-build): the sysroot (deploy/arm64-sysroot.sh, cached), a
 # configure of build-arm64/ with deploy/aarch64-linux-gnu.cmake, the product's programs and the
 # unit tests of common/, model/ and hal/, then those tests through ctest, each arm64 binary
-# under qemu-aarch64. Warnings are errors when CI is set. Needs deploy/setup.sh's packages.
+# under qemu-aarch64. Warnings are errors, as in the native build. Needs deploy/setup.sh --all's packages.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -13,8 +13,6 @@ t_start=$(now)
 
 sysroot=$(bash deploy/arm64-sysroot.sh | tail -1)
 
-werror=OFF
-[ -n "${CI:-}" ] && werror=ON
 launcher=()
 if command -v ccache >/dev/null; then
   # Paths relative to the checkout in ccache's hashes, so clean clones elsewhere hit the cache.
@@ -33,7 +31,7 @@ build_sysroot=$root/build-arm64/sysroot
 case "$root" in *[[:space:]]*) build_sysroot=$sysroot ;; esac
 case "$build_sysroot" in *[[:space:]]*) echo "test-arm64: the sysroot's path has a space: $build_sysroot (set DFGAP_SYSROOT_CACHE)" >&2; exit 1 ;; esac
 cmake -S . -B build-arm64 -G Ninja --toolchain deploy/aarch64-linux-gnu.cmake -DDFGAP_SYSROOT="$build_sysroot" \
-  -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR="$werror" "${launcher[@]}" --log-level=WARNING
+  -DCMAKE_BUILD_TYPE=Release -DDFGAP_WERROR=ON "${launcher[@]}" --log-level=WARNING
 # The programs that ship, and the test binaries of the layers tested here (tests-<layer>).
 cmake --build build-arm64 -j"$(nproc)" --target dfgap-edge dfgap-plc-demo dfgap-camera dfgap-model-info \
   tests-common tests-model tests-hal

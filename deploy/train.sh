@@ -35,9 +35,8 @@ pose_args+=(--autocast "$autocast")
 
 ensure_tools() {
   if [ ! -x build/dataset/synth/dfgap-synth ] || [ ! -x build/eval/dfgap-eval ]; then
-    bash deploy/setup.sh --packages-only
-    cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release --log-level=WARNING
-    cmake --build build -j"$(nproc)" --target dfgap-synth dfgap-eval
+    bash deploy/setup.sh --all --packages-only
+    bash deploy/setup.sh dfgap-synth dfgap-eval
   fi
 }
 

@@ -7,15 +7,17 @@ target_link_libraries(dfgap_quantize PUBLIC dfgap_engine_graph dfgap_dataset dfg
 add_executable(dfgap-quantize quantize_main.cc)
 target_link_libraries(dfgap-quantize PRIVATE dfgap_quantize CLI11::CLI11)
 
-# model_writer_test runs write_model_case.py (the Python reference writer, /usr/bin/python3).
-dfgap_test(quantize_test activation_observer_test.cc weight_quantization_test.cc model_writer_test.cc
-           int8_graph_test.cc part_frames_test.cc)
-target_link_libraries(quantize_test PRIVATE dfgap_quantize)
+if(DFGAP_TESTS)
+  # model_writer_test runs write_model_case.py (the Python reference writer, /usr/bin/python3).
+  dfgap_test(quantize_test activation_observer_test.cc weight_quantization_test.cc model_writer_test.cc
+             int8_graph_test.cc part_frames_test.cc)
+  target_link_libraries(quantize_test PRIVATE dfgap_quantize)
 
-# The pose stage quantized (calibrated on a fixture split's ground-truth parts) against the float
-# stage on the golden crops, and its runs allocating nothing: its own binary, since it counts
-# every heap call of the process (common/malloc_counter.h); the golden crops come from
-# model/engine/graph's GraphGolden fixture.
-add_executable(quantize_pose_int8_test pose_int8_test.cc)
-target_link_libraries(quantize_pose_int8_test PRIVATE GTest::gtest_main dfgap_quantize dfgap_engine_graph_testing)
-dfgap_discover_tests(quantize_pose_int8_test FIXTURES_REQUIRED graph_golden)
+  # The pose stage quantized (calibrated on a fixture split's ground-truth parts) against the float
+  # stage on the golden crops, and its runs allocating nothing: its own binary, since it counts
+  # every heap call of the process (common/malloc_counter.h); the golden crops come from
+  # model/engine/graph's GraphGolden fixture.
+  add_executable(quantize_pose_int8_test pose_int8_test.cc)
+  target_link_libraries(quantize_pose_int8_test PRIVATE GTest::gtest_main dfgap_quantize dfgap_engine_graph_testing)
+  dfgap_discover_tests(quantize_pose_int8_test FIXTURES_REQUIRED graph_golden)
+endif()

@@ -20,45 +20,47 @@ add_executable(dfgap-edge edge_main.cc run_command.cc replay_command.cc record_c
                command_setup.cc)
 target_link_libraries(dfgap-edge PRIVATE dfgap_edge CLI11::CLI11)
 
-dfgap_test(edge_config_test config_test.cc)
-target_link_libraries(edge_config_test PRIVATE dfgap_edge_config)
-
-# End to end with real peers (tests/edge/test_edge.py): replay of the shipped views scored by
-# dfgap-eval, determinism, a pymodbus client reading the running loop's results, SIGTERM.
-add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
-set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
-  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};DFGAP_INSTALLED_CONFIG=${CMAKE_BINARY_DIR}/deploy/dfgap-edge.toml;PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
-
-# The status page in headless Chromium against a held replay and a running loop, /metrics parsed by
-# prometheus_client, the Modbus counter moved by pymodbus (tests/edge/test_status_page.py).
-add_test(NAME edge_status_page COMMAND /usr/bin/python3 -m unittest -v test_status_page
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
-set_tests_properties(edge_status_page PROPERTIES TIMEOUT 900
-  ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
-
-# Its own binary: it replaces malloc for the whole process to count allocations.
-dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
-target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge PkgConfig::HTTPLIB)
-
-# The status page's parts and its server through a real HTTP client; its own binary (malloc_counter.h).
-dfgap_test(edge_status_server_test status_server_test.cc)
-target_link_libraries(edge_status_server_test PRIVATE dfgap_edge PkgConfig::HTTPLIB PkgConfig::EDGE_TURBOJPEG)
-
-dfgap_test(edge_area_resize_test area_resize_test.cc)
-target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
-
 # The loop's overhead beyond inference as a ratio of the frame time (Google Benchmark; a tool,
 # not a timed test): build/app/edge/dfgap-edge-bench [--frames N] [--threads T].
 add_executable(dfgap-edge-bench loop_benchmark.cc)
 target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark PkgConfig::HTTPLIB)
 
-dfgap_test(edge_slot_pipeline_test slot_pipeline_test.cc log_test.cc)
-target_link_libraries(edge_slot_pipeline_test PRIVATE dfgap_edge)
-dfgap_test(edge_publish_test publisher_test.cc results_writer_test.cc)
-target_link_libraries(edge_publish_test PRIVATE dfgap_edge)
+if(DFGAP_TESTS)
+  dfgap_test(edge_config_test config_test.cc)
+  target_link_libraries(edge_config_test PRIVATE dfgap_edge_config)
 
-# The health check on the real loop and model against a real notify socket: keep-alives stop while
-# a paced recording's camera is silent and come back with its frames.
-dfgap_test(edge_service_health_test service_health_test.cc service_notifier_test.cc)
-target_link_libraries(edge_service_health_test PRIVATE dfgap_edge)
+  # End to end with real peers (tests/edge/test_edge.py): replay of the shipped views scored by
+  # dfgap-eval, determinism, a pymodbus client reading the running loop's results, SIGTERM.
+  add_test(NAME edge_end_to_end COMMAND /usr/bin/python3 -m unittest -v test_edge
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
+  set_tests_properties(edge_end_to_end PROPERTIES TIMEOUT 900
+    ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_EVAL=$<TARGET_FILE:dfgap-eval>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};DFGAP_INSTALLED_CONFIG=${CMAKE_BINARY_DIR}/deploy/dfgap-edge.toml;PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+
+  # The status page in headless Chromium against a held replay and a running loop, /metrics parsed by
+  # prometheus_client, the Modbus counter moved by pymodbus (tests/edge/test_status_page.py).
+  add_test(NAME edge_status_page COMMAND /usr/bin/python3 -m unittest -v test_status_page
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/edge)
+  set_tests_properties(edge_status_page PROPERTIES TIMEOUT 900
+    ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
+
+  # Its own binary: it replaces malloc for the whole process to count allocations.
+  dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
+  target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge PkgConfig::HTTPLIB)
+
+  # The status page's parts and its server through a real HTTP client; its own binary (malloc_counter.h).
+  dfgap_test(edge_status_server_test status_server_test.cc)
+  target_link_libraries(edge_status_server_test PRIVATE dfgap_edge PkgConfig::HTTPLIB PkgConfig::EDGE_TURBOJPEG)
+
+  dfgap_test(edge_area_resize_test area_resize_test.cc)
+  target_link_libraries(edge_area_resize_test PRIVATE dfgap_edge)
+
+  dfgap_test(edge_slot_pipeline_test slot_pipeline_test.cc log_test.cc)
+  target_link_libraries(edge_slot_pipeline_test PRIVATE dfgap_edge)
+  dfgap_test(edge_publish_test publisher_test.cc results_writer_test.cc)
+  target_link_libraries(edge_publish_test PRIVATE dfgap_edge)
+
+  # The health check on the real loop and model against a real notify socket: keep-alives stop while
+  # a paced recording's camera is silent and come back with its frames.
+  dfgap_test(edge_service_health_test service_health_test.cc service_notifier_test.cc)
+  target_link_libraries(edge_service_health_test PRIVATE dfgap_edge)
+endif()

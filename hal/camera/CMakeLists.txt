@@ -8,13 +8,15 @@ add_library(dfgap_camera pixel_format.cc frame.cc frame_source.cc recording_form
 target_link_libraries(dfgap_camera PUBLIC dfgap_common opencv_core opencv_imgproc opencv_imgcodecs
                       PUBLIC Threads::Threads PRIVATE PkgConfig::LIBCAMERA PkgConfig::TURBOJPEG)
 
-dfgap_test(camera_test frame_test.cc recording_format_test.cc recorder_test.cc replay_source_test.cc
-           rgb_conversion_test.cc latest_buffer_test.cc reopening_source_test.cc)
-target_link_libraries(camera_test PRIVATE dfgap_camera)
+if(DFGAP_TESTS)
+  dfgap_test(camera_test frame_test.cc recording_format_test.cc recorder_test.cc replay_source_test.cc
+             rgb_conversion_test.cc latest_buffer_test.cc reopening_source_test.cc)
+  target_link_libraries(camera_test PRIVATE dfgap_camera)
 
-# Its own binary: it interposes malloc for the whole process.
-dfgap_test(camera_no_allocation_test no_allocation_test.cc)
-target_link_libraries(camera_no_allocation_test PRIVATE dfgap_camera)
+  # Its own binary: it interposes malloc for the whole process.
+  dfgap_test(camera_no_allocation_test no_allocation_test.cc)
+  target_link_libraries(camera_no_allocation_test PRIVATE dfgap_camera)
+endif()
 
 # The recording reader under libFuzzer, ASan and UBSan (DFGAP_FUZZ; deploy/fuzz.sh): the replay
 # source, the format and the RGB conversion compiled into the target for coverage.

@@ -7,9 +7,11 @@ target_link_libraries(dfgap_plc PUBLIC dfgap_common PkgConfig::LIBMODBUS Threads
 # reading past the register image (modbus_responder_test relies on it).
 target_compile_definitions(dfgap_plc PRIVATE _GLIBCXX_ASSERTIONS)
 
-dfgap_test(plc_test register_map_test.cc plc_handshake_test.cc address_filter_test.cc modbus_responder_test.cc
-          modbus_tcp_frame_test.cc modbus_rtu_frame_test.cc)
-target_link_libraries(plc_test PRIVATE dfgap_plc)
+if(DFGAP_TESTS)
+  dfgap_test(plc_test register_map_test.cc plc_handshake_test.cc address_filter_test.cc modbus_responder_test.cc
+            modbus_tcp_frame_test.cc modbus_rtu_frame_test.cc)
+  target_link_libraries(plc_test PRIVATE dfgap_plc)
+endif()
 
 # The Modbus request handling under libFuzzer, ASan and UBSan (DFGAP_FUZZ; deploy/fuzz.sh): the
 # TCP and RTU framing, the responder and the register image compiled into the target for coverage.

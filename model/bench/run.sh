@@ -32,9 +32,8 @@ out=$root/build/bench
 mkdir -p "$out"
 export PYTHONDONTWRITEBYTECODE=1 OMP_NUM_THREADS=1
 
-if [ ! -f build/build.ninja ]; then
-  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release --log-level=WARNING
-fi
+# build/ in deploy/setup.sh's configuration (a different one would rebuild everything after it).
+[ -f build/build.ninja ] || bash deploy/setup.sh dfgap-bench >/dev/null
 ninja -C build -j2 dfgap-bench >/dev/null
 
 ort=$out/ort

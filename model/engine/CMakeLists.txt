@@ -13,11 +13,13 @@ target_link_libraries(dfgap_engine_core PUBLIC dfgap_tensor)
 add_executable(dfgap-model-info model_info_main.cc)
 target_link_libraries(dfgap-model-info PRIVATE dfgap_engine_core CLI11::CLI11)
 
-# model_file_test runs model_file_cases.py (Debian's /usr/bin/python3 and the real Python
-# reader and writer) to compare both readers on the same damaged files.
-dfgap_test(engine_core_test model_file_test.cc weight_block_test.cc batch_norm_fold_test.cc
-           arena_planner_test.cc arena_test.cc)
-target_link_libraries(engine_core_test PRIVATE dfgap_engine_core)
+if(DFGAP_TESTS)
+  # model_file_test runs model_file_cases.py (Debian's /usr/bin/python3 and the real Python
+  # reader and writer) to compare both readers on the same damaged files.
+  dfgap_test(engine_core_test model_file_test.cc weight_block_test.cc batch_norm_fold_test.cc
+             arena_planner_test.cc arena_test.cc)
+  target_link_libraries(engine_core_test PRIVATE dfgap_engine_core)
+endif()
 
 # The model-file loader under libFuzzer, ASan and UBSan (DFGAP_FUZZ, the top-level CMakeLists).
 # The loader's sources are compiled into the target itself so that they carry the fuzzer's
