@@ -26,7 +26,19 @@ if(DFGAP_FUZZ)
   set(DFGAP_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
 endif()
 
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+# OpenCV 4 (include/opencv4) from its modules' own Debian packages, libopencv-{core,imgproc,
+# imgcodecs,dnn}-dev: its CMake package comes only with libopencv-dev, which pulls every module and
+# theirs (VTK, Qt, Mesa: 205 more packages, 130 MB more to download and unpack on a first run).
+# One imported target per module, named and linked as OpenCV's own package names them.
+find_path(OpenCV_INCLUDE_DIRS opencv2/core/version.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(module core imgproc imgcodecs dnn)
+  find_library(OpenCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  add_library(opencv_${module} SHARED IMPORTED)
+  set_target_properties(opencv_${module} PROPERTIES IMPORTED_LOCATION ${OpenCV_${module}_LIBRARY}
+                        INTERFACE_INCLUDE_DIRECTORIES ${OpenCV_INCLUDE_DIRS})
+endforeach()
+set_target_properties(opencv_imgproc PROPERTIES INTERFACE_LINK_LIBRARIES opencv_core)
+set_target_properties(opencv_imgcodecs opencv_dnn PROPERTIES INTERFACE_LINK_LIBRARIES "opencv_core;opencv_imgproc")
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -1,7 +1,5 @@
 # dfgap-bench: the engine's per-stage frame time with OpenCV DNN in-process; run.sh adds the
 # PyTorch and ONNX Runtime peers (docs/performance.md).
-find_package(OpenCV 4 REQUIRED COMPONENTS core dnn)
-
 add_library(dfgap_bench STATIC stages.cc timing.cc frame.cc opencv_peer.cc)
 target_link_libraries(dfgap_bench PUBLIC dfgap_engine_graph opencv_core opencv_dnn nlohmann_json::nlohmann_json)
 
