@@ -3,7 +3,8 @@
 # archive (mmdebstrap, variant important: what a fresh install has), this checkout's HEAD cloned
 # into it, and `time bash deploy/main-job.sh` run there as root, with nothing from the host (no
 # ccache, no apt cache). Needs root and mmdebstrap. The root is kept in DIR (default: a new one
-# under /var/tmp) for a look afterwards; /proc, /dev and /sys are bound into it for the run only.
+# under /var/tmp) for a look afterwards; /proc, /dev (and /dev/pts, for apt's log) and /sys are
+# bound into it for the run only.
 #   sudo bash deploy/fresh-main-job.sh [DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -17,7 +18,7 @@ mounted=()
 # Unmounts what was bound, the last first, however the run ends.
 unmount() { for ((i = ${#mounted[@]} - 1; i >= 0; i--)); do umount "${mounted[i]}"; done; }
 trap unmount EXIT
-for m in proc dev sys; do
+for m in proc dev dev/pts sys; do
   mount --bind "/$m" "$dir/$m"
   mounted+=("$dir/$m")
 done

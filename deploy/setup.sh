@@ -34,7 +34,7 @@ if ((${#missing[@]})); then
   $sudo apt-get update -qq
   # apt's own summary of what it downloads and unpacks, without its per-package lines.
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}" |
-    { grep -E '^(Need to get|After this operation)' || true; }
+    { grep --line-buffered -E '^(Need to get|After this operation)' || true; }
 fi
 
 # torch finds BLAS through the alternatives system; pin OpenBLAS (the reference BLAS is ~10x slower).
