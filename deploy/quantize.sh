@@ -6,7 +6,8 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-bash deploy/setup.sh
+# --all: the report is written by /usr/bin/python3, which comes only with the tests' packages.
+bash deploy/setup.sh --all
 
 out=out/quantize
 mkdir -p "$out"
