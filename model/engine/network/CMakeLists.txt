@@ -2,5 +2,7 @@
 add_library(dfgap_engine_network network.cc)
 target_link_libraries(dfgap_engine_network PUBLIC dfgap_engine_graph)
 
-dfgap_test(engine_network_test network_test.cc)
-target_link_libraries(engine_network_test PRIVATE dfgap_engine_network dfgap_engine_graph_testing)
+if(DFGAP_TESTS)
+  dfgap_test(engine_network_test network_test.cc)
+  target_link_libraries(engine_network_test PRIVATE dfgap_engine_network dfgap_engine_graph_testing)
+endif()
