@@ -182,7 +182,7 @@ Result<TensorId> Layers::layernorm(const std::string& norm, float eps, TensorId 
   const TensorId y = graph.tensor(norm, s);
   const Tensor gt = *g, bt = *b;
   graph.step(norm, {x}, {y}, [=](std::span<const Tensor> v) {
-    return ops::layernorm_ref(v[static_cast<size_t>(x)], gt, bt, eps, v[static_cast<size_t>(y)]);
+    return ops::layernorm(v[static_cast<size_t>(x)], gt, bt, eps, v[static_cast<size_t>(y)]);
   });
   return y;
 }

@@ -158,7 +158,7 @@ Result<TensorId> LiveLayers::layernorm(const std::string& norm, float eps, Tenso
   const TensorId y = graph().tensor(norm, graph().shape(x));
   const Tensor gt = *g, bt = *b;
   auto run = [=](std::span<const Tensor> v, int parts) {
-    return ops::layernorm_ref(leading(at(v, x), parts), gt, bt, eps, leading(at(v, y), parts));
+    return ops::layernorm(leading(at(v, x), parts), gt, bt, eps, leading(at(v, y), parts));
   };
   step(norm, {x}, {y}, check_f32({x, y}), run);
   return y;

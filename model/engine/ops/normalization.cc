@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Core>
+
 #include "model/engine/ops/check.h"
 
 namespace dfgap::engine::ops {
@@ -39,6 +41,24 @@ Status layernorm_ref(const Tensor& input, const Tensor& gamma, const Tensor& bet
     var /= static_cast<float>(c);
     const float inv = 1.0f / std::sqrt(var + eps);
     for (int64_t i = 0; i < c; ++i) y[r * c + i] = (xr[i] - mean) * inv * g[i] + b[i];
+  }
+  return Status::Ok();
+}
+
+Status layernorm(const Tensor& input, const Tensor& gamma, const Tensor& beta, float eps, const Tensor& output) {
+  if (Status s = check_same(input, output, "layernorm"); !s) return s;
+  const int64_t c = input.shape[input.shape.rank - 1], rows = input.shape.elements() / c;
+  if (Status s = check_channel_vector(&gamma, c, "layernorm gamma"); !s) return s;
+  if (Status s = check_channel_vector(&beta, c, "layernorm beta"); !s) return s;
+  using Row = Eigen::Map<const Eigen::ArrayXf>;
+  const Row g(gamma.as<const float>(), c), b(beta.as<const float>(), c);
+  for (int64_t r = 0; r < rows; ++r) {
+    const Row x(input.as<const float>() + r * c, c);
+    Eigen::Map<Eigen::ArrayXf> y(output.as<float>() + r * c, c);
+    const float mean = x.mean();
+    const float var = (x - mean).square().mean();
+    const float inv = 1.0f / std::sqrt(var + eps);
+    y = (x - mean) * inv * g + b;
   }
   return Status::Ok();
 }

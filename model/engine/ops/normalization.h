@@ -8,6 +8,9 @@ namespace dfgap::engine::ops {
 // torch.nn.LayerNorm(C, eps) on x [..., C]: biased variance, gamma and beta [C].
 Status layernorm_ref(const Tensor& input, const Tensor& gamma, const Tensor& beta, float eps,
                      const Tensor& output);
+// The same with Eigen's vectorized row reductions (the reference's scalar sums cannot be
+// vectorized without reassociating them); checked against layernorm_ref.
+Status layernorm(const Tensor& input, const Tensor& gamma, const Tensor& beta, float eps, const Tensor& output);
 
 // Inference BatchNorm over the last dim: (x - mean) / sqrt(var + eps) * gamma + beta. The graph
 // folds BN into the preceding conv; this is the oracle of that folding, and the kernel for a BN

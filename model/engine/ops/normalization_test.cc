@@ -23,6 +23,31 @@ TEST(LayerNormRef, MatchesTorchAtBothEpsilons) {
   }
 }
 
+// torch's fixtures, and random rows at the backbone's and the ViT's widths (offset, so the mean
+// is far from 0 as in the residual stream) and odd ones.
+TEST(LayerNorm, MatchesTheReference) {
+  const auto& f = testing::TorchFixtures::get();
+  for (const char* key : {"layernorm_1e-06", "layernorm_0.001"}) {
+    const std::string k = key;
+    Owned<float> x = f.tensor(k + "/x"), g = f.tensor(k + "/gamma"), b = f.tensor(k + "/beta");
+    Owned<float> want = f.tensor(k + "/y"), y(want.t.shape);
+    ASSERT_TRUE(layernorm(x.t, g.t, b.t, k == "layernorm_1e-06" ? 1e-6f : 1e-3f, y.t).ok());
+    EXPECT_TRUE(testing::all_close(y.data, want.data, 1e-5, 1e-5)) << key;
+  }
+  std::mt19937 rng(5);
+  for (int64_t c : {int64_t{1}, int64_t{3}, int64_t{64}, int64_t{192}, int64_t{257}}) {
+    Owned<float> x(Shape{5, 7, c}), g(Shape{c}), b(Shape{c}), want(x.t.shape), got(x.t.shape);
+    testing::fill_uniform(x, rng, 2.0, 6.0);
+    testing::fill_uniform(g, rng, -2.0, 2.0);
+    testing::fill_uniform(b, rng, -1.0, 1.0);
+    ASSERT_TRUE(layernorm_ref(x.t, g.t, b.t, 1e-6f, want.t).ok());
+    ASSERT_TRUE(layernorm(x.t, g.t, b.t, 1e-6f, got.t).ok());
+    EXPECT_TRUE(testing::all_close(got.data, want.data, 1e-4, 1e-5)) << c << " channels";
+  }
+  Owned<float> x(Shape{2, 4}), g(Shape{3}), b(Shape{4}), y(Shape{2, 4});
+  EXPECT_FALSE(layernorm(x.t, g.t, b.t, 1e-6f, y.t).ok());
+}
+
 struct ConvBn {
   Owned<float> x, w, b, mean, var, gamma, beta, want;
   ConvBn()
