@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
   int iterations = 20, warmup = 2;
   size_t slowest = 0;
   int pose_parts = 16;
+  int live_parts = 1;
   app.add_option("--model", model, "The model file")->required();
   app.add_option("--frame", frame_dir, "The frame every peer reads (torch_peer.py frame); default: a synthetic ramp");
   app.add_option("--onnx", onnx_dir, "dfgap.onnx_export's output: OpenCV DNN runs seg_backbone_opencv and pose_vit");
@@ -93,6 +94,8 @@ int main(int argc, char** argv) {
   app.add_option("--label", label, "The config's name in the output (edge, paper)");
   app.add_option("--slowest", slowest, "Also print this many slowest steps");
   app.add_option("--pose-parts", pose_parts, "Parts the pose graph is planned for (one is live)")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--live-parts", live_parts, "Live parts per frame, each the frame's crop (at most --pose-parts)")
       ->check(CLI::Range(1, 64));
   app.add_option("--json", json_out, "Write the figures here for report.py");
   try {
@@ -141,6 +144,7 @@ int main(int argc, char** argv) {
   const dfgap::engine::Tensor& image = graph.tensor(net->features.image);
   const dfgap::engine::Tensor& crops = pose_graph.tensor(pose->inputs.crops);
   const int64_t size = image.shape[1], crop_size = crops.shape[1];
+  if (live_parts > pose_parts) return fail(kBadInput, "--live-parts is more than --pose-parts");
 
   if (frame_dir.empty()) {
     frame.source = "synthetic ramp";
@@ -159,14 +163,19 @@ int main(int argc, char** argv) {
     return fail(kBadInput, frame_dir + ": crop is not [1, 3, " + std::to_string(crop_size) + ", " +
                                std::to_string(crop_size) + "]");
   // The segmentation graph normalises its input in place, so each frame starts from a copy; the
-  // pose graph's inputs are written each frame too: one live part, the frame's crop.
+  // pose graph's inputs are written each frame too: `live_parts` live parts, each the frame's crop.
   const std::vector<float> input(image.as<float>(), image.as<float>() + image.shape.elements());
+  const size_t crop_floats = static_cast<size_t>(crops.shape.elements() / crops.shape[0]);
+  for (int p = 1; p < live_parts; ++p)
+    std::copy(crops.as<float>(), crops.as<float>() + crop_floats, crops.as<float>() + p * crop_floats);
   auto write_inputs = [&] {
     std::copy(input.begin(), input.end(), image.as<float>());
-    std::copy(frame.geometry.values.begin(), frame.geometry.values.end(),
-              pose_graph.tensor(pose->inputs.geometry).as<float>());
-    *pose_graph.tensor(pose->inputs.classes).as<int32_t>() = frame.part_class;
-    *pose_graph.tensor(pose->inputs.count).as<int32_t>() = 1;
+    for (int p = 0; p < live_parts; ++p) {
+      std::copy(frame.geometry.values.begin(), frame.geometry.values.end(),
+                pose_graph.tensor(pose->inputs.geometry).as<float>() + 4 * p);
+      pose_graph.tensor(pose->inputs.classes).as<int32_t>()[p] = frame.part_class;
+    }
+    *pose_graph.tensor(pose->inputs.count).as<int32_t>() = live_parts;
   };
 
   cv::setNumThreads(static_cast<int>(threads));
@@ -211,9 +220,9 @@ int main(int argc, char** argv) {
   const int32_t part_masks = *graph.tensor(net->parts->count).as<const int32_t>();
 
   std::printf("dfgap-bench: %s config, model %s\n", label.c_str(), model.c_str());
-  std::printf("frame: %s, image [1, 3, %lld, %lld], %d detections, %d part masks; pose: 1 live part of %d planned\n",
+  std::printf("frame: %s, image [1, 3, %lld, %lld], %d detections, %d part masks; pose: %d live part%s of %d planned\n",
               frame.source.c_str(), static_cast<long long>(size), static_cast<long long>(size), detections, part_masks,
-              pose_parts);
+              live_parts, live_parts == 1 ? "" : "s", pose_parts);
   std::printf("threads: %zu (the engine's XNNPACK operators and OpenCV DNN; the engine's other steps on one)\n", threads);
   std::printf("iterations: %d after %d warm-up, medians; setup %.0f ms\n", iterations, warmup, setup_ms);
   std::printf("arena: %s bytes (lower bound %s bytes live at one step); pose arena: %s bytes; weights: %s bytes\n\n",
@@ -280,6 +289,7 @@ int main(int argc, char** argv) {
     j["steps"] = step_names.size();
     j["pose_arena_bytes"] = pose_plan.arena_bytes;
     j["pose_parts_planned"] = pose_parts;
+    j["pose_parts_live"] = live_parts;
     j["detections"] = detections;
     j["part_masks"] = part_masks;
     for (const StageTiming& s : t.stages) j["stages"].push_back({{"name", s.name}, {"steps", s.steps}, {"ms", s.median_ms}});

@@ -95,7 +95,7 @@ def section(ours, peers):
     counts += [f"{label} {by_det[k]}" for k, label in PEERS if by_det.get(k) is not None]
     if counts:
         lines.append(f"Detections on the frame (seg_full): {', '.join(counts)}; the pose spans run one part's crop"
-                     + (f" (ours: 1 live part of {ours['pose_parts_planned']} planned)." if "pose_parts_planned" in ours
+                     + (f" (ours: {ours.get('pose_parts_live', 1)} live of {ours['pose_parts_planned']} planned)." if "pose_parts_planned" in ours
                         else "."))
     lines += ["", "| engine stage | steps | median ms |", "|---|---:|---:|"]
     for s in ours["stages"]:

@@ -90,6 +90,21 @@ run_config() {
 }
 
 run_config edge "$root/model/weights/dfgap-edge.dfgap" "$iterations" "$rounds" 2
+
+# A frame with 16 live parts (each the frame's crop) against the segmentation plus 16 times one
+# part's pose: what per-part work costs beyond the pose network itself. Ours only (no peer runs a
+# batch of crops), float and int8.
+parts_args=()
+for model in dfgap-edge.dfgap dfgap-edge-int8.dfgap; do
+  for t in $threads; do
+    for n in 1 16; do
+      build/model/bench/dfgap-bench --model "model/weights/$model" --label edge --frame "$out/edge/frame" \
+        --threads "$t" --iterations "$iterations" --warmup 2 --live-parts "$n" --json "$out/parts-$model-$t-$n.json" >/dev/null
+    done
+    parts_args+=(--one "$out/parts-$model-$t-1.json" --many "$out/parts-$model-$t-16.json")
+  done
+done
+{ echo "### edge config, 16 live parts"; echo; $py model/bench/parts_report.py "${parts_args[@]}"; echo; } >>"$report"
 if [ $paper = 1 ]; then
   paper_model=$out/paper/paper-random.dfgap
   [ -f "$paper_model" ] || $py model/bench/random_model.py --out "$paper_model" --config paper
