@@ -33,7 +33,7 @@ if(DFGAP_TESTS)
 
   dfgap_graph_test(engine_graph_test segmentation_test.cc)
   dfgap_graph_test(engine_graph_detection_test detection_test.cc)
-  dfgap_test(engine_graph_builder_test graph_test.cc)
+  dfgap_test(engine_graph_builder_test graph_test.cc backend_test.cc)
   target_link_libraries(engine_graph_builder_test PRIVATE dfgap_engine_graph_testing)
   # Its own binary: it replaces malloc for the whole process to count allocations.
   dfgap_graph_test(engine_graph_no_allocation_test no_allocation_test.cc)

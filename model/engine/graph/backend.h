@@ -1,6 +1,7 @@
 #pragma once
 // Where a step runs, decided in one place per operator kind: an XNNPACK operator made at build
 // from the arena addresses when the Layers have a pool, else the reference kernel.
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -24,5 +25,14 @@ Step operator_step(ops::xnn::Operator op);
 // else `reference`.
 void add_backend_step(Layers& l, const std::string& name, std::vector<TensorId> reads, std::vector<TensorId> writes,
                       OperatorMaker on_xnnpack, Step reference);
+
+// A kernel over the rows [begin, end) of its step's work (what a row is, the step says).
+using RowRangeKernel = std::function<Status(std::span<const Tensor> views, int64_t begin, int64_t end)>;
+
+// One of our own kernels split by rows across l.xnnpack's threads (the pool XNNPACK's operators
+// use, so a step between two of them does not leave the second core idle), or the whole range on
+// the calling thread without a pool. The first failing range's error is the step's.
+void add_row_parallel_step(Layers& l, const std::string& name, std::vector<TensorId> reads,
+                           std::vector<TensorId> writes, int64_t rows, RowRangeKernel kernel);
 
 }  // namespace dfgap::engine::graph

@@ -27,6 +27,14 @@ std::span<const float> floats(const Tensor& t) {
   return {t.as<const float>(), static_cast<size_t>(t.shape.elements())};
 }
 
+// Rows [begin, end) of a tensor read as [rows, c] (c its last dimension).
+Tensor channel_rows(const Tensor& t, int64_t c, int64_t begin, int64_t end) {
+  Tensor v = t;
+  v.shape = Shape{end - begin, c};
+  v.data = t.as<float>() + begin * c;
+  return v;
+}
+
 struct BatchNorm {
   Tensor gamma, beta, mean, var;
 };
@@ -121,7 +129,9 @@ static Result<TensorId> add_linear(Layers& l, const std::string& fc, const std::
       [=](const ops::xnn::ThreadPool& pool, std::span<const Tensor> v) {
         return ops::xnn::linear_f32(pool, v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]);
       },
-      [=](std::span<const Tensor> v) { return ops::linear_ref(v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]); });
+      [=](std::span<const Tensor> v) {
+        return ops::linear_ref(v[static_cast<size_t>(x)], w, &b, v[static_cast<size_t>(y)]);
+      });
   return y;
 }
 
@@ -181,9 +191,12 @@ Result<TensorId> Layers::layernorm(const std::string& norm, float eps, TensorId 
     return Error{norm + ": expected " + std::to_string(s[s.rank - 1]) + " channels"};
   const TensorId y = graph.tensor(norm, s);
   const Tensor gt = *g, bt = *b;
-  graph.step(norm, {x}, {y}, [=](std::span<const Tensor> v) {
-    return ops::layernorm(v[static_cast<size_t>(x)], gt, bt, eps, v[static_cast<size_t>(y)]);
-  });
+  const int64_t c = s[s.rank - 1];
+  add_row_parallel_step(*this, norm, {x}, {y}, s.elements() / c,
+                        [=](std::span<const Tensor> v, int64_t begin, int64_t end) {
+                          return ops::layernorm(channel_rows(v[static_cast<size_t>(x)], c, begin, end), gt, bt, eps,
+                                                channel_rows(v[static_cast<size_t>(y)], c, begin, end));
+                        });
   return y;
 }
 
@@ -228,9 +241,12 @@ Result<TensorId> Layers::upsample2(TensorId x) {
 
 Result<TensorId> Layers::roll(TensorId x, ops::RollAxis axis, int sign) {
   const TensorId y = graph.tensor(graph.name(x) + (axis == ops::RollAxis::kH ? ".roll_h" : ".roll_w"), graph.shape(x));
-  graph.step("channel_roll", {x}, {y}, [=](std::span<const Tensor> v) {
-    return ops::channel_roll(v[static_cast<size_t>(x)], axis, sign, v[static_cast<size_t>(y)]);
-  });
+  const Shape s = graph.shape(x);
+  add_row_parallel_step(*this, "channel_roll", {x}, {y}, s[0] * s[1],
+                        [=](std::span<const Tensor> v, int64_t begin, int64_t end) {
+                          return ops::channel_roll_rows(v[static_cast<size_t>(x)], axis, sign,
+                                                        v[static_cast<size_t>(y)], begin, end);
+                        });
   return y;
 }
 
@@ -247,7 +263,8 @@ Result<TensorId> Layers::concat(TensorId a, TensorId b) {
                                              v[static_cast<size_t>(y)]);
       },
       [=](std::span<const Tensor> v) {
-        return ops::concat_channels_ref(v[static_cast<size_t>(a)], v[static_cast<size_t>(b)], v[static_cast<size_t>(y)]);
+        return ops::concat_channels_ref(v[static_cast<size_t>(a)], v[static_cast<size_t>(b)],
+                                        v[static_cast<size_t>(y)]);
       });
   return y;
 }
@@ -264,9 +281,13 @@ void Layers::add_into(TensorId a, TensorId b) {
 }
 
 void Layers::gelu(TensorId a) {
-  graph.step("gelu", {a}, {a}, [=](std::span<const Tensor> v) {
-    return ops::gelu(v[static_cast<size_t>(a)], v[static_cast<size_t>(a)]);
-  });
+  const Shape s = graph.shape(a);
+  const int64_t c = s[s.rank - 1];
+  add_row_parallel_step(*this, "gelu", {a}, {a}, s.elements() / c,
+                        [=](std::span<const Tensor> v, int64_t begin, int64_t end) {
+                          const Tensor rows = channel_rows(v[static_cast<size_t>(a)], c, begin, end);
+                          return ops::gelu(rows, rows);
+                        });
 }
 
 void Layers::normalize(TensorId x, const float* mean, const float* std, int channels) {

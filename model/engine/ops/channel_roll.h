@@ -15,5 +15,9 @@ Status channel_roll_ref(const Tensor& input, RollAxis axis, int sign, const Tens
 // The same with each channel's shift stepped along the channels instead of a modulo per element,
 // and the row offsets hoisted; checked against channel_roll_ref.
 Status channel_roll(const Tensor& input, RollAxis axis, int sign, const Tensor& output);
+// channel_roll's output rows [begin, end) of the N * H rows (a row: one (n, i)), so that rows
+// can be split across threads; the input is read whole.
+Status channel_roll_rows(const Tensor& input, RollAxis axis, int sign, const Tensor& output, int64_t begin,
+                         int64_t end);
 
 }  // namespace dfgap::engine::ops
