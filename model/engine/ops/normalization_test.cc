@@ -11,29 +11,27 @@ namespace {
 
 using testing::Owned;
 
-TEST(LayerNormRef, MatchesTorchAtBothEpsilons) {
+using LayerNormKernel = Status (*)(const Tensor&, const Tensor&, const Tensor&, float, const Tensor&);
+
+// torch.nn.LayerNorm's outputs in the fixtures, at both epsilons the model uses.
+void expect_matches_torch(LayerNormKernel kernel) {
   const auto& f = testing::TorchFixtures::get();
   for (const char* key : {"layernorm_1e-06", "layernorm_0.001"}) {
     const std::string k = key;
     Owned<float> x = f.tensor(k + "/x"), g = f.tensor(k + "/gamma"), b = f.tensor(k + "/beta");
     Owned<float> want = f.tensor(k + "/y"), y(want.t.shape);
     const float eps = k == "layernorm_1e-06" ? 1e-6f : 1e-3f;
-    ASSERT_TRUE(layernorm_ref(x.t, g.t, b.t, eps, y.t).ok());
+    ASSERT_TRUE(kernel(x.t, g.t, b.t, eps, y.t).ok());
     EXPECT_TRUE(testing::all_close(y.data, want.data, 1e-5, 1e-5)) << key;
   }
 }
 
+TEST(LayerNormRef, MatchesTorchAtBothEpsilons) { expect_matches_torch(layernorm_ref); }
+
 // torch's fixtures, and random rows at the backbone's and the ViT's widths (offset, so the mean
 // is far from 0 as in the residual stream) and odd ones.
 TEST(LayerNorm, MatchesTheReference) {
-  const auto& f = testing::TorchFixtures::get();
-  for (const char* key : {"layernorm_1e-06", "layernorm_0.001"}) {
-    const std::string k = key;
-    Owned<float> x = f.tensor(k + "/x"), g = f.tensor(k + "/gamma"), b = f.tensor(k + "/beta");
-    Owned<float> want = f.tensor(k + "/y"), y(want.t.shape);
-    ASSERT_TRUE(layernorm(x.t, g.t, b.t, k == "layernorm_1e-06" ? 1e-6f : 1e-3f, y.t).ok());
-    EXPECT_TRUE(testing::all_close(y.data, want.data, 1e-5, 1e-5)) << key;
-  }
+  expect_matches_torch(layernorm);
   std::mt19937 rng(5);
   for (int64_t c : {int64_t{1}, int64_t{3}, int64_t{64}, int64_t{192}, int64_t{257}}) {
     Owned<float> x(Shape{5, 7, c}), g(Shape{c}), b(Shape{c}), want(x.t.shape), got(x.t.shape);
