@@ -79,8 +79,10 @@ set_tests_properties(hil_camera_libcamera PROPERTIES TIMEOUT 1200 SKIP_RETURN_CO
 # keeps serving Modbus and feeding the watchdog and shows the fault (ERROR_CODE 1, the error line,
 # not ONLINE, not READY), then bound again (reopened in the same process, a trigger gives a frame);
 # then a start with the camera missing (READY, Modbus served, error 1) and the camera bound later.
+# app_gpio_lost: the trigger's gpio-sim chip removed under the same watchdog stand-in: logged once,
+# ERROR_CODE 6 over Modbus, the keep-alives stop and the watchdog ends the service.
 add_executable(dfgap-notify-watchdog hil/notify_watchdog.cc)
-foreach(edge_hil_test app_gpio_trigger app_camera_lost)
+foreach(edge_hil_test app_gpio_trigger app_camera_lost app_gpio_lost)
   add_test(NAME hil_${edge_hil_test}
            COMMAND ${CMAKE_SOURCE_DIR}/tests/hil/hil.sh ${edge_hil_test}
                    --data ${CMAKE_SOURCE_DIR}/model/weights/dfgap-edge-int8.dfgap $<TARGET_FILE:dfgap-edge> mbpoll

@@ -20,10 +20,20 @@ add_executable(dfgap-edge edge_main.cc run_command.cc replay_command.cc record_c
                command_setup.cc)
 target_link_libraries(dfgap-edge PRIVATE dfgap_edge CLI11::CLI11)
 
+# The shipped views as a raw recording, for the benches and tests below (not the product).
+add_library(dfgap_edge_fixture fixture_recording.cc)
+target_link_libraries(dfgap_edge_fixture PUBLIC dfgap_common PRIVATE dfgap_camera opencv_core opencv_imgproc opencv_imgcodecs)
+
 # The loop's overhead beyond inference as a ratio of the frame time (Google Benchmark; a tool,
 # not a timed test): build/app/edge/dfgap-edge-bench [--frames N] [--threads T].
 add_executable(dfgap-edge-bench loop_benchmark.cc)
-target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge benchmark::benchmark PkgConfig::HTTPLIB)
+target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge dfgap_edge_fixture benchmark::benchmark PkgConfig::HTTPLIB)
+
+# The loop over many frames with the PLC and a browser polling: heap calls after warm-up,
+# resident memory samples, the PLC's reads answered (a bench, #19's soak):
+# build/app/edge/dfgap-edge-soak [--soak-frames 10000]. It counts heap calls (malloc_counter.h).
+add_executable(dfgap-edge-soak loop_soak.cc)
+target_link_libraries(dfgap-edge-soak PRIVATE dfgap_edge dfgap_edge_fixture CLI11::CLI11 PkgConfig::HTTPLIB)
 
 if(DFGAP_TESTS)
   dfgap_test(edge_config_test config_test.cc)
@@ -43,9 +53,16 @@ if(DFGAP_TESTS)
   set_tests_properties(edge_status_page PROPERTIES TIMEOUT 900
     ENVIRONMENT "DFGAP_EDGE=$<TARGET_FILE:dfgap-edge>;DFGAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;OMP_NUM_THREADS=1")
 
+  # The soak bench on a few frames: it runs, its loop makes no heap call after warm-up, every PLC
+  # read is answered (resident memory is judged by the 10,000-frame run, not here). Not under the
+  # sanitizers, which own malloc: it cannot count there (label bench, not app).
+  add_test(NAME edge_soak_smoke COMMAND dfgap-edge-soak --soak-frames 24 --warmup 4 --sample-every 8
+           --max-rss-growth-kib 262144 --source-dir ${CMAKE_SOURCE_DIR})
+  set_tests_properties(edge_soak_smoke PROPERTIES TIMEOUT 600 LABELS bench PASS_REGULAR_EXPRESSION "soak: passed")
+
   # Its own binary: it replaces malloc for the whole process to count allocations.
   dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
-  target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge PkgConfig::HTTPLIB)
+  target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge dfgap_edge_fixture PkgConfig::HTTPLIB)
 
   # The status page's parts and its server through a real HTTP client; its own binary (malloc_counter.h).
   dfgap_test(edge_status_server_test status_server_test.cc)

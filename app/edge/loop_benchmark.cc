@@ -27,11 +27,11 @@
 #include <unistd.h>
 
 #include "app/edge/clock.h"
+#include "app/edge/fixture_recording.h"
 #include "app/edge/loop.h"
 #include "app/edge/service.h"
 #include "app/edge/status_feed.h"
 #include "app/edge/status_server.h"
-#include "hal/camera/recorder.h"
 #include "hal/camera/replay_source.h"
 
 // Last: it brings in <resolv.h>, whose _res macro breaks Eigen's headers included after it.
@@ -93,24 +93,8 @@ void BM_ModelOnly(benchmark::State& state) {
 void run_loop(benchmark::State& state, bool with_page) {
   cv::setNumThreads(0);
   const auto dir = std::filesystem::temp_directory_path() / ("dfgap-edge-bench-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  {
-    camera::RecorderConfig rc;
-    rc.dir = dir;
-    rc.min_free_bytes = 0;
-    auto rec = camera::Recorder::create(rc);
-    if (!rec) return state.SkipWithError(rec.error().message.c_str());
-    uint64_t seq = 0;
-    for (const cv::Mat& v : fixture_views()) {
-      camera::Frame f;
-      f.format = camera::packed_format(uint32_t(v.cols), uint32_t(v.rows), camera::PixelFormat::kRGB24);
-      f.data = std::span<const uint8_t>(v.data, v.total() * 3);
-      f.t_monotonic = f.t_driver = std::chrono::microseconds(33333 * int64_t(seq));  // 30 fps
-      f.sequence = seq++;
-      if (!(*rec)->write(f).ok()) return state.SkipWithError("recording");
-    }
-    if (!(*rec)->close().ok()) return state.SkipWithError("recording");
-  }
+  if (auto written = write_fixture_recording(source_dir(), dir, 33333); !written)  // 30 fps
+    return state.SkipWithError(written.error().message.c_str());
   const EdgeConfig config = bench_config();
   auto perception = Perception::create(perception_options(config, 320, 320, kIntrinsics));
   if (!perception) return state.SkipWithError(perception.error().message.c_str());

@@ -19,11 +19,10 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "app/edge/loop.h"
 #include "app/edge/clock.h"
+#include "app/edge/fixture_recording.h"
 #include "app/edge/service.h"
 #include "app/edge/service_health.h"
 #include "app/edge/service_notifier.h"
@@ -31,7 +30,6 @@
 #include "app/edge/status_server.h"
 #include "common/unique_fd.h"
 #include "common/malloc_counter.h"
-#include "hal/camera/recorder.h"
 #include "hal/camera/replay_source.h"
 
 // Last: it brings in <resolv.h>, whose _res macro breaks Eigen's headers included after it.
@@ -50,31 +48,8 @@ std::filesystem::path source_dir() {
 // The fixture's four views as RGB24 frames.
 std::filesystem::path raw_recording() {
   const auto dir = std::filesystem::temp_directory_path() / ("dfgap-edge-raw-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  camera::RecorderConfig rc;
-  rc.dir = dir;
-  rc.min_free_bytes = 0;
-  auto rec = camera::Recorder::create(rc);
-  EXPECT_TRUE(rec.ok());
-  uint64_t seq = 0;
-  for (const char* split : {"test-seen", "test-unseen"}) {
-    std::vector<std::filesystem::path> images;
-    for (const auto& e : std::filesystem::directory_iterator(source_dir() / "tests/fixtures/tiny" / split / "rgb"))
-      images.push_back(e.path());
-    std::sort(images.begin(), images.end());
-    for (const auto& p : images) {
-      cv::Mat rgb;
-      cv::cvtColor(cv::imread(p.string(), cv::IMREAD_COLOR), rgb, cv::COLOR_BGR2RGB);
-      camera::Frame f;
-      f.format = camera::packed_format(uint32_t(rgb.cols), uint32_t(rgb.rows), camera::PixelFormat::kRGB24);
-      f.data = std::span<const uint8_t>(rgb.data, rgb.total() * 3);
-      f.sequence = seq;
-      f.t_monotonic = f.t_driver = std::chrono::milliseconds(33 * int64_t(seq));
-      ++seq;
-      EXPECT_TRUE((*rec)->write(f).ok());
-    }
-  }
-  EXPECT_TRUE((*rec)->close().ok());
+  auto written = write_fixture_recording(source_dir(), dir, 33000);
+  EXPECT_TRUE(written.ok()) << written.error().message;
   return dir;
 }
 

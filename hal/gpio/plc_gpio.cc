@@ -87,6 +87,10 @@ void PlcGpio::fail_trigger(const std::string& why) {
   else std::fprintf(stderr, "%s\n", line.c_str());
 }
 
+// Linux 6.1 does not wake a poll already waiting on a line when its chip is removed; a new poll
+// sees POLLERR at once, so the wait is cut into slices this long.
+constexpr int kChipCheckMs = 1000;
+
 void PlcGpio::trigger_loop() {
   auto level = trigger_->value();
   bool stable = level.ok() && *level;  // the debounced logical level
@@ -107,7 +111,7 @@ void PlcGpio::trigger_loop() {
   const auto errno_text = [](const char* what) { return std::string(what) + ": " + std::strerror(errno); };
   while (!stop_) {
     pollfd p[2] = {{trigger_->fd(), POLLIN, 0}, {stop_fd_, POLLIN, 0}};
-    if (poll(p, 2, -1) < 0 && errno != EINTR) return fail_trigger(errno_text("poll"));
+    if (poll(p, 2, kChipCheckMs) < 0 && errno != EINTR) return fail_trigger(errno_text("poll"));
     if (p[1].revents) return;
     if (!(p[0].revents & POLLIN)) {
       if (p[0].revents & (POLLERR | POLLHUP | POLLNVAL)) return fail_trigger("the chip went away (poll error)");

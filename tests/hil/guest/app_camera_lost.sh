@@ -16,17 +16,9 @@ set -eu
 . /hil/tests/lib/modbus.sh
 . /hil/tests/lib/edge_run.sh
 WATCHDOG_S=10
-EDGE_WRAP="dfgap-notify-watchdog --watchdog-s $WATCHDOG_S --log /tmp/notify.log --"
 edge_board
 edge_config "latch_results = false"
-edge_start
-# READY=1 follows the first frame captured, which may come after the READY line; the notifier's
-# own thread sends it.
-limit=$(( $(ms) + 20000 ))
-until grep -q "READY=1" /tmp/notify.log; do
-  [ "$(ms)" -lt "$limit" ] || { cat /tmp/notify.log; echo "no READY=1 to the manager"; exit 1; }
-  sleep 0.2
-done
+edge_start_watched $WATCHDOG_S
 expect $ERROR 0
 online=128 missed=16 error=32
 status() { mb -r 10 -c 1 | sed 's/^10=//; s/ $//'; }
@@ -101,7 +93,7 @@ echo "-- a trigger after the return: one frame"
 t_edge=$(ms)
 pull $TRIGGER pull-up
 wait_for $BUSY 1
-wait_for $VALID 1 60000
+wait_for $VALID 1 $FRAME_MS
 echo "HIL-MEASURE trigger -> result-valid $(( $(ms) - t_edge )) ms after the camera's return"
 [ "$(mb_u32 16)" = 1 ]
 [ "$(mb_u32 34)" = 1 ]    # RESULT_TRIGGER_ID
@@ -156,7 +148,7 @@ echo "HIL-MEASURE camera bound after a start without it -> error cleared and REA
 [ $(( $(status) & online )) != 0 ]
 pull $TRIGGER pull-up
 wait_for $BUSY 1
-wait_for $VALID 1 60000
+wait_for $VALID 1 $FRAME_MS
 [ "$(mb_u32 22)" = 1 ]    # FRAMES_PROCESSED: the frame came
 kill -TERM "$edge"
 rc=0

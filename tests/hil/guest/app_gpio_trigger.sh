@@ -39,7 +39,7 @@ pull $TRIGGER pull-up
 wait_for $BUSY 1
 t_busy=$(ms)
 expect $READY 0
-wait_for $VALID 1 60000
+wait_for $VALID 1 $FRAME_MS
 t_valid=$(ms)
 expect $BUSY 0
 expect $READY 0           # latched until the PLC acknowledges
@@ -67,7 +67,7 @@ echo "-- a second rising edge: one frame, captured after the first; an edge whil
 pull $TRIGGER pull-up
 wait_for $BUSY 1
 pull $TRIGGER pull-down; sleep 0.3; pull $TRIGGER pull-up  # each level held past the 5 ms debounce
-wait_for $VALID 1 60000
+wait_for $VALID 1 $FRAME_MS
 [ "$(mb_u32 16)" = 2 ]
 [ "$(mb_u32 18)" = 1 ]    # MISSED_TRIGGERS
 [ "$(mb_u32 32)" = 2 ]

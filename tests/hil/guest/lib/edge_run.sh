@@ -2,6 +2,10 @@
 # they share (vivid streaming, the gpio-sim chip with every line pulled down, the copied model),
 # the service's configuration in GPIO trigger mode on those lines, and its start up to READY.
 
+# How long a result may take after a trigger: one int8 frame under emulation took 10-36 s at load
+# 6-10, and more than 60 s with the host's two cores loaded by sanitizer builds beside training.
+FRAME_MS=240000
+
 # Sets $model (the .dfgap file copied in with --data, under /hil/data) and $chip (make_sim_chip).
 edge_board() {
   make_sim_chip
@@ -60,4 +64,17 @@ edge_start() {
     sleep 0.2
   done
   [ "${1:-}" = no-ready ] || wait_for $READY 1
+}
+
+# edge_start under dfgap-notify-watchdog with WatchdogSec $1 (the notify socket and watchdog as
+# systemd applies them; its log in /tmp/notify.log), then waits for READY=1 to the manager, which
+# follows the first frame captured and may come after the READY line: the notifier's own thread sends it.
+edge_start_watched() {
+  EDGE_WRAP="dfgap-notify-watchdog --watchdog-s $1 --log /tmp/notify.log --"
+  edge_start
+  local limit=$(( $(ms) + 20000 ))
+  until grep -q "READY=1" /tmp/notify.log; do
+    [ "$(ms)" -lt "$limit" ] || { cat /tmp/notify.log; echo "no READY=1 to the manager"; exit 1; }
+    sleep 0.2
+  done
 }
