@@ -58,18 +58,29 @@ restore() {
   done
 }
 
+# The autogroup of PID (its session) at nice 19, where the kernel has autogroups.
+lowest_priority() {
+  sleep 0.2  # setsid has made the session
+  if [ -w "/proc/$1/autogroup" ]; then echo 19 > "/proc/$1/autogroup" || true; fi
+}
+
 run() {
   ensure_tools
   ensure_data
   restore
   mkdir -p "$runs"
   cd model/train
-  $py -m dfgap.train "${seg_args[@]}" $(snapshots 20000) --train "$data/train" --out "$runs/seg-gripper" --quiet \
-    >>"$runs/seg-gripper.out" 2>&1 &
+  # Each trainer in a session of its own at the lowest priority: with the kernel's autogroups
+  # (Debian's default) nice alone weighs only within a session, so a trainer started from a shell
+  # took a full core from builds and tests started from another one.
+  setsid nice -n 19 $py -m dfgap.train "${seg_args[@]}" $(snapshots 20000) --train "$data/train" \
+    --out "$runs/seg-gripper" --quiet >>"$runs/seg-gripper.out" 2>&1 &
   local seg=$!
-  $py -m dfgap.train "${pose_args[@]}" $(snapshots 30000) --train "$data/train" --out "$runs/pose-gripper" --quiet \
-    >>"$runs/pose-gripper.out" 2>&1 &
+  setsid nice -n 19 $py -m dfgap.train "${pose_args[@]}" $(snapshots 30000) --train "$data/train" \
+    --out "$runs/pose-gripper" --quiet >>"$runs/pose-gripper.out" 2>&1 &
   local pose=$!
+  lowest_priority $seg
+  lowest_priority $pose
   # only the trainers' main processes: a signal to their data-loading workers would end them early
   trap 'kill -TERM $seg $pose 2>/dev/null || true' INT TERM
   echo "train: seg pid $seg, pose pid $pose; logs $runs/{seg,pose}-gripper.out"
