@@ -9,8 +9,8 @@ uint16_t word_at(const uint8_t* p) { return static_cast<uint16_t>((p[0] << 8) | 
 
 }  // namespace
 
-ModbusResponder::ModbusResponder(PlcHandshake& plc, bool allow_writes)
-    : plc_(plc), allow_writes_(allow_writes), words_(plc.size()) {
+ModbusResponder::ModbusResponder(PlcHandshake& plc, bool allow_writes, std::atomic<uint64_t>* exceptions_total)
+    : plc_(plc), allow_writes_(allow_writes), exceptions_total_(exceptions_total), words_(plc.size()) {
   // Holding and input registers are one address space; no coils or discrete inputs.
   mapping_.nb_registers = mapping_.nb_input_registers = static_cast<int>(words_.size());
   mapping_.tab_registers = mapping_.tab_input_registers = words_.data();
@@ -18,6 +18,7 @@ ModbusResponder::ModbusResponder(PlcHandshake& plc, bool allow_writes)
 
 int ModbusResponder::exception(modbus_t* ctx, const uint8_t* request, int code) {
   ++counters_.exceptions;
+  if (exceptions_total_) exceptions_total_->fetch_add(1, std::memory_order_relaxed);
   // RTU broadcasts (slave 0) are never answered, not even with an exception.
   if (modbus_get_header_length(ctx) == 1 && request[0] == MODBUS_BROADCAST_ADDRESS) return code;
   return modbus_reply_exception(ctx, request, static_cast<unsigned>(code)) < 0 ? -1 : code;

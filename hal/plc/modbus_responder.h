@@ -6,6 +6,7 @@
 // ADDRESS); bad quantities, byte counts and reserved bits get 3 (ILLEGAL DATA VALUE), as does a
 // write single register with bytes after its value (not applied).
 // One responder per connection thread: it owns the reply buffer libmodbus builds answers from.
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -22,7 +23,9 @@ struct ResponderCounters {
 
 class ModbusResponder {
  public:
-  ModbusResponder(PlcHandshake& plc, bool allow_writes);
+  // exceptions_total: a server's counter, raised before an exception reply goes out, so that a
+  // client reading the metrics after its answer sees its own exception counted. May be null.
+  ModbusResponder(PlcHandshake& plc, bool allow_writes, std::atomic<uint64_t>* exceptions_total = nullptr);
   // request/length: what modbus_receive returned. Returns the exception code sent (0: a normal
   // reply) or -1 when sending failed (the peer is gone).
   int answer(modbus_t* ctx, const uint8_t* request, int length);
@@ -33,6 +36,7 @@ class ModbusResponder {
 
   PlcHandshake& plc_;
   const bool allow_writes_;
+  std::atomic<uint64_t>* const exceptions_total_;
   std::vector<uint16_t> words_;  // the image's address space; libmodbus replies from it
   modbus_mapping_t mapping_{};
   ResponderCounters counters_;

@@ -157,7 +157,7 @@ RtuServerStats ModbusRtuServer::stats() const { return {requests_, exceptions_, 
 
 void ModbusRtuServer::serve() {
   modbus_t* ctx = as_ctx(ctx_.get());
-  ModbusResponder responder(plc_, config_.allow_writes);
+  ModbusResponder responder(plc_, config_.allow_writes, &exceptions_);
   FrameReader reader(config_, stop_fd_.get());
   uint8_t request[MODBUS_RTU_MAX_ADU_LENGTH];
   int backoff_ms = 100;
@@ -183,10 +183,8 @@ void ModbusRtuServer::serve() {
         continue;
       case FrameReader::kFrame: break;
     }
-    ++requests_;  // before the reply, as the TCP server: a client must see its own request counted
-    const uint64_t before = responder.counters().exceptions;
+    ++requests_;  // before the reply (an exception too, by the responder), as the TCP server
     responder.answer(ctx, request, length);
-    exceptions_ += responder.counters().exceptions - before;
   }
 }
 

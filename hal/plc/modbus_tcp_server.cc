@@ -213,7 +213,7 @@ void ModbusTcpServer::serve(Connection& c) {
   if (modbus_t* ctx = context.get()) {
     modbus_set_socket(ctx, c.fd.get());
     modbus_set_error_recovery(ctx, MODBUS_ERROR_RECOVERY_NONE);
-    ModbusResponder responder(plc_, c.may_write);
+    ModbusResponder responder(plc_, c.may_write, &exceptions_);
     uint8_t request[MODBUS_TCP_MAX_ADU_LENGTH];
     const int idle_ms = config_.idle_timeout_s > 0 ? config_.idle_timeout_s * 1000 : -1;
     for (;;) {
@@ -243,12 +243,10 @@ void ModbusTcpServer::serve(Connection& c) {
         ++dropped_malformed_;
         break;
       }
-      // Counted before the reply goes out: a client that reads the metrics after its answer
-      // must see its own request.
+      // Counted before the reply goes out (an exception too, by the responder): a client that
+      // reads the metrics after its answer must see its own request.
       ++requests_;
-      const uint64_t before = responder.counters().exceptions;
       const int answered = responder.answer(ctx, request, kMbapHeaderBytes + pdu_length);
-      exceptions_ += responder.counters().exceptions - before;
       if (answered < 0) {  // the client is gone, or stopped reading (timeout or a partial send)
         if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EMBBADDATA) ++dropped_not_reading_;
         break;

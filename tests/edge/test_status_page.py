@@ -266,13 +266,19 @@ class StatusPageTest(unittest.TestCase):
             self.assertTrue(client.connect())
             for _ in range(5):
                 self.assertFalse(client.read_holding_registers(0, 10, slave=1).isError())
+            exceptions_before = sample(before, "dfgap_edge_modbus_exceptions", "dfgap_edge_modbus_exceptions_total",
+                                       transport="tcp")
+            self.assertTrue(client.read_coils(0, 1, slave=1).isError())  # exception 1: no coils here
             after = self.check_metrics(base, 3)
             live = json.loads(get(base + "status.json")[2])
             if os.environ.get("DFGAP_STATUS_SCREENSHOT"):  # the client still connected, as the page shows it
                 self.check_page(base, live, shot=os.environ["DFGAP_STATUS_SCREENSHOT"])
             client.close()
             self.assertGreaterEqual(sample(after, "dfgap_edge_modbus_requests", "dfgap_edge_modbus_requests_total",
-                                           transport="tcp") - requests_before, 5)
+                                           transport="tcp") - requests_before, 6)
+            # Counted before its reply went out, so the metrics read after the answer hold it.
+            self.assertEqual(sample(after, "dfgap_edge_modbus_exceptions", "dfgap_edge_modbus_exceptions_total",
+                                    transport="tcp") - exceptions_before, 1)
             self.assertEqual(live["modbus"]["tcp"]["clients"], 1)
             self.assertGreaterEqual(sample(after, "dfgap_edge_frames_published", "dfgap_edge_frames_published_total"),
                                     sample(before, "dfgap_edge_frames_published", "dfgap_edge_frames_published_total"))
