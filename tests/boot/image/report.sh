@@ -16,8 +16,14 @@ state() {
 }
 say "reporter up $(cut -d' ' -f1 /proc/uptime)"
 last=""
+# What came of a command line before a read timed out: bash's read -t keeps a partial line in
+# its variable, and a line split across two reads (a loaded host: "p", then "urge") must not lose
+# its start.
+pending=""
 while :; do
-  if read -r -t 1 cmd <&3; then
+  if read -r -t 1 part <&3; then
+    cmd=$pending$part
+    pending=""
     case "$cmd" in
       stop)
         pid=$(systemctl show -p MainPID --value dfgap-edge.service)
@@ -47,6 +53,8 @@ while :; do
       "") ;;
       *) say "unknown command $cmd" ;;
     esac
+  elif [ $? -gt 128 ]; then
+    pending=$pending$part
   fi
   now=$(state)
   if [ "$now" != "$last" ]; then say "state $(cut -d' ' -f1 /proc/uptime) $now"; last=$now; fi
