@@ -62,7 +62,7 @@ long resident_kib() {
   return resident_pages * (::sysconf(_SC_PAGESIZE) / 1024);
 }
 
-// systemd's end of the notify socket: counts READY and keep-alives, allocating nothing.
+// systemd's end of the notify socket: counts keep-alives, allocating nothing.
 class FakeManager {
  public:
   static Result<std::unique_ptr<FakeManager>> bind(const std::string& path) {
