@@ -1,16 +1,12 @@
 #include "eval/evaluator.h"
 
-#include <numbers>
-
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "common/angles.h"
+
 namespace dfgap {
 namespace {
-
-Eigen::Matrix3d rot(const Eigen::Vector3d& axis, double deg) {
-  return Eigen::AngleAxisd(deg * std::numbers::pi / 180, axis.normalized()).toRotationMatrix();
-}
 
 struct PartSpec {
   PartClass cls;
@@ -29,7 +25,7 @@ GtView make_view(const std::string& name, const std::string& category, const std
   for (size_t i = 0; i < parts.size(); ++i) {
     v.instance(parts[i].rect) = static_cast<int>(i);
     const double angle = 20.0 + 25.0 * static_cast<double>(i);
-    v.parts.push_back({parts[i].cls, static_cast<int>(i), {rot({1, 2, 3}, angle), parts[i].t}});
+    v.parts.push_back({parts[i].cls, static_cast<int>(i), {rotation_about({1, 2, 3}, angle), parts[i].t}});
   }
   return v;
 }
@@ -95,7 +91,7 @@ std::vector<ViewPrediction> perturbed(const std::vector<GtView>& gt) {
   auto p = perfect(gt);
   PredictedPart& door = p[0].parts[0];
   door.score = 0.95;
-  door.pose->R = door.pose->R * rot(Eigen::Vector3d::UnitX(), 10);
+  door.pose->R = door.pose->R * rotation_about(Eigen::Vector3d::UnitX(), 10);
   p[0].parts[1].mask = rect_mask({2, 12, 6, 2});  // 12 of the 14 pixels: IoU 12/14 = 0.857
   PredictedPart& drawer = p[0].parts[2];
   drawer.score = 0.9;
@@ -104,7 +100,7 @@ std::vector<ViewPrediction> perturbed(const std::vector<GtView>& gt) {
   p[1].parts.pop_back();
   p[1].parts.push_back({PartClass::kSliderDrawer, 0.8, rect_mask({10, 0, 10, 10}), std::nullopt, nullptr});
   PredictedPart& knob = p[2].parts[1];
-  knob.pose->R = knob.pose->R * rot(Eigen::Vector3d::UnitX(), 180);
+  knob.pose->R = knob.pose->R * rotation_about(Eigen::Vector3d::UnitX(), 180);
   p[2].parts.push_back({PartClass::kSliderButton, 0.3, rect_mask({0, 0, 2, 2}), std::nullopt, nullptr});
   return p;
 }

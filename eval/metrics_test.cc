@@ -1,22 +1,17 @@
 #include "eval/metrics.h"
 
 #include <cmath>
-#include <numbers>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "common/angles.h"
+
 namespace dfgap {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
-Eigen::Matrix3d rot(const Eigen::Vector3d& axis, double deg) {
-  return Eigen::AngleAxisd(deg * kPi / 180, axis.normalized()).toRotationMatrix();
-}
-
 // An arbitrary ground-truth orientation, so the tests do not pass only at the identity.
-const Eigen::Matrix3d kRgt = rot({0.3, -1.0, 0.5}, 73);
+const Eigen::Matrix3d kRgt = rotation_about({0.3, -1.0, 0.5}, 73);
 
 TEST(EvalMetrics, MaskIou) {
   cv::Mat a = cv::Mat::zeros(4, 4, CV_8U), b = cv::Mat::zeros(4, 4, CV_8U);
@@ -116,18 +111,18 @@ TEST(EvalMetrics, IouThresholds) {
 TEST(EvalMetrics, RotationErrorHonoursSymmetry) {
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(), Z = Eigen::Vector3d::UnitZ();
   // Flipping the part 180 deg about its own z: R_pred = R_gt * Rz(180).
-  const Eigen::Matrix3d flip_z = kRgt * rot(Z, 180);
+  const Eigen::Matrix3d flip_z = kRgt * rotation_about(Z, 180);
   EXPECT_NEAR(rotation_error_deg(flip_z, kRgt, PartClass::kLineFixedHandle), 0.0, 1e-6);
   EXPECT_NEAR(rotation_error_deg(flip_z, kRgt, PartClass::kHingeHandle), 0.0, 1e-6);
   EXPECT_NEAR(rotation_error_deg(flip_z, kRgt, PartClass::kSliderDrawer), 180.0, 1e-6);
-  EXPECT_NEAR(rotation_error_deg(kRgt * rot(Y, 180), kRgt, PartClass::kHingeDoor), 0.0, 1e-6);
-  EXPECT_NEAR(rotation_error_deg(kRgt * rot(Y, 180), kRgt, PartClass::kHingeLid), 0.0, 1e-6);
+  EXPECT_NEAR(rotation_error_deg(kRgt * rotation_about(Y, 180), kRgt, PartClass::kHingeDoor), 0.0, 1e-6);
+  EXPECT_NEAR(rotation_error_deg(kRgt * rotation_about(Y, 180), kRgt, PartClass::kHingeLid), 0.0, 1e-6);
   // Knob: z -> -z (180 about x) is in its set; 15 deg about z is halfway between 0 and 30.
-  EXPECT_NEAR(rotation_error_deg(kRgt * rot(X, 180), kRgt, PartClass::kHingeKnob), 0.0, 1e-6);
-  EXPECT_NEAR(rotation_error_deg(kRgt * rot(Z, 15), kRgt, PartClass::kHingeKnob), 15.0, 1e-6);
-  EXPECT_NEAR(rotation_error_deg(kRgt * rot(Z, 40), kRgt, PartClass::kSliderButton), 10.0, 1e-6);
+  EXPECT_NEAR(rotation_error_deg(kRgt * rotation_about(X, 180), kRgt, PartClass::kHingeKnob), 0.0, 1e-6);
+  EXPECT_NEAR(rotation_error_deg(kRgt * rotation_about(Z, 15), kRgt, PartClass::kHingeKnob), 15.0, 1e-6);
+  EXPECT_NEAR(rotation_error_deg(kRgt * rotation_about(Z, 40), kRgt, PartClass::kSliderButton), 10.0, 1e-6);
   // No symmetry helps a tilt about x by 10 deg.
-  EXPECT_NEAR(rotation_error_deg(kRgt * rot(X, 10), kRgt, PartClass::kLineFixedHandle), 10.0, 1e-6);
+  EXPECT_NEAR(rotation_error_deg(kRgt * rotation_about(X, 10), kRgt, PartClass::kLineFixedHandle), 10.0, 1e-6);
   EXPECT_NEAR(rotation_error_deg(kRgt, kRgt, PartClass::kSliderDrawer), 0.0, 1e-6);
 }
 

@@ -23,14 +23,13 @@ namespace {
 
 namespace ts = engine::test_scripts;
 
-std::string shipped() { return ts::source_dir() + "/model/weights/dfgap-edge.dfgap"; }
 std::string views() { return ts::source_dir() + "/tests/fixtures/tiny/test-unseen"; }
 
 // dfgap-quantize's passes, in process.
 Result<std::string> quantize(size_t frames, double min_sqnr) {
   Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(1);
   if (!pool) return pool.error();
-  Result<FloatNetwork> net = build_float_network(shipped(), &*pool);
+  Result<FloatNetwork> net = build_float_network(ts::shipped_model(), &*pool);
   if (!net) return net.error();
   Result<std::vector<std::vector<float>>> images = load_calibration_frames(views(), net->image_size, frames);
   if (!images) return images.error();
@@ -41,7 +40,7 @@ Result<std::string> quantize(size_t frames, double min_sqnr) {
     if (Status s = cal.observe_histograms(f); !s) return s.error();
   cal.choose();
   if (Status s = cal.measure_sqnr((*images)[0]); !s) return s.error();
-  Result<engine::ModelFile> file = engine::ModelFile::open(shipped());
+  Result<engine::ModelFile> file = engine::ModelFile::open(ts::shipped_model());
   if (!file) return file.error();
   return make_int8_model(*file, cal.decide(min_sqnr), {{"method", "mse"}}, "test-int8");
 }
@@ -83,7 +82,7 @@ void compare_with_float(const engine::ops::xnn::ThreadPool* pool) {
     std::ofstream out(path, std::ios::binary);
     out.write(bytes->data(), static_cast<std::streamsize>(bytes->size()));
   }
-  Result<FloatNetwork> f = run(shipped(), pool);
+  Result<FloatNetwork> f = run(ts::shipped_model(), pool);
   Result<FloatNetwork> q = run(path.string(), pool);
   std::filesystem::remove(path);
   ASSERT_TRUE(f) << f.error().message;

@@ -15,7 +15,6 @@ namespace {
 namespace ts = engine::test_scripts;
 
 std::string split() { return ts::source_dir() + "/tests/fixtures/tiny/test-seen"; }
-std::string shipped() { return ts::source_dir() + "/model/weights/dfgap-edge.dfgap"; }
 
 void expect_valid(const PartFrame& f, int width, int height, int max_parts) {
   const size_t pixels = size_t(width) * height;
@@ -58,11 +57,11 @@ TEST(SegmentedPartFrame, UsesTheSegmentationsPastedMasks) {
   Result<std::vector<RgbFrame>> rgb = load_calibration_rgb(split(), 1);
   ASSERT_TRUE(rgb.ok()) << rgb.error().message;
   const RgbFrame& frame = rgb->front();
-  Result<FloatNetwork> plain = build_float_network(shipped(), nullptr);
+  Result<FloatNetwork> plain = build_float_network(ts::shipped_model(), nullptr);
   ASSERT_TRUE(plain.ok()) << plain.error().message;
   EXPECT_FALSE(segmented_part_frame(*plain, frame).ok()) << "built without part masks";
   const engine::graph::PartMaskOptions options{4, frame.height, frame.width};
-  Result<FloatNetwork> seg = build_float_network(shipped(), nullptr, false, &options);
+  Result<FloatNetwork> seg = build_float_network(ts::shipped_model(), nullptr, false, &options);
   ASSERT_TRUE(seg.ok()) << seg.error().message;
   Result<PartFrame> f = segmented_part_frame(*seg, frame);
   ASSERT_TRUE(f.ok()) << f.error().message;
@@ -76,7 +75,7 @@ TEST(SegmentedPartFrame, UsesTheSegmentationsPastedMasks) {
 TEST(FeedPartFrame, WritesTheInputsAndRefusesAnotherCamerasFrame) {
   Result<PartFrames> frames = ground_truth_part_frames(split(), 16, 1);
   ASSERT_TRUE(frames.ok()) << frames.error().message;
-  Result<PoseNetwork> net = build_pose_network(shipped(), nullptr, frames->camera, 2);
+  Result<PoseNetwork> net = build_pose_network(ts::shipped_model(), nullptr, frames->camera, 2);
   ASSERT_TRUE(net.ok()) << net.error().message;
   const PartFrame& f = frames->frames[0];
   ASSERT_TRUE(feed_part_frame(*net, f).ok());
@@ -86,7 +85,7 @@ TEST(FeedPartFrame, WritesTheInputsAndRefusesAnotherCamerasFrame) {
   PartFrame wrong = f;
   wrong.image.resize(wrong.image.size() / 2);
   EXPECT_FALSE(feed_part_frame(*net, wrong).ok());
-  EXPECT_FALSE(build_pose_network(shipped(), nullptr, {}, 2).ok()) << "a camera without a size";
+  EXPECT_FALSE(build_pose_network(ts::shipped_model(), nullptr, {}, 2).ok()) << "a camera without a size";
 }
 
 }  // namespace

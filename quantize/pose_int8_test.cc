@@ -35,7 +35,6 @@ namespace eg = engine::graph;
 
 constexpr int kMaxParts = 16;
 
-std::string shipped() { return ts::source_dir() + "/model/weights/dfgap-edge.dfgap"; }
 // The shipped calibration frames (a split of val views with their annotations); the golden view
 // is a test-seen one, so the stage is compared on crops it was not calibrated on.
 std::string calibration_split() { return ts::source_dir() + "/model/weights/calibration"; }
@@ -53,7 +52,7 @@ Result<Quantized> quantize_pose() {
   if (!pool) return pool.error();
   Result<PartFrames> frames = ground_truth_part_frames(calibration_split(), kMaxParts, kCalibrationFrames);
   if (!frames) return frames.error();
-  Result<PoseNetwork> net = build_pose_network(shipped(), &*pool, frames->camera, kMaxParts);
+  Result<PoseNetwork> net = build_pose_network(ts::shipped_model(), &*pool, frames->camera, kMaxParts);
   if (!net) return net.error();
   Calibrator cal(net->graph, net->layers, {CalibrationMethod::kMse, 99.99, 512});
   std::vector<Calibrator::Feed> feeds;
@@ -67,7 +66,7 @@ Result<Quantized> quantize_pose() {
   for (size_t i = 0; i < 4; ++i)
     if (Status s = cal.measure_sqnr(feeds[i]); !s) return s.error();
   Quantized q{ts::temp_path("pose-int8.dfgap").string(), cal.decide(20.0)};
-  Result<engine::ModelFile> file = engine::ModelFile::open(shipped());
+  Result<engine::ModelFile> file = engine::ModelFile::open(ts::shipped_model());
   if (!file) return file.error();
   Result<std::string> bytes = make_int8_model(*file, q.decisions, {{"method", "mse"}}, "test-pose-int8");
   if (!bytes) return bytes.error();
@@ -104,6 +103,12 @@ class PoseInt8 : public ::testing::Test {
     Result<engine::ModelFile> golden = engine::ModelFile::open(eg::testing::golden_path());
     ASSERT_TRUE(golden.ok()) << golden.error().message;
     golden_ = std::make_unique<engine::ModelFile>(std::move(*golden));
+  }
+  // The int8 model is written per test process: /tmp kept one 10 MB file per run.
+  static void TearDownTestSuite() {
+    if (quantized_) std::filesystem::remove(quantized_->path);
+    quantized_.reset();
+    golden_.reset();
   }
   static inline std::unique_ptr<Quantized> quantized_;
   static inline std::unique_ptr<engine::ModelFile> golden_;
@@ -205,7 +210,7 @@ TEST_F(PoseInt8, CloseToFloatOnTheFixtureViewsParts) {
   for (const char* s : {"/tests/fixtures/tiny/test-seen", "/tests/fixtures/tiny/test-unseen"}) {
     Result<PartFrames> frames = ground_truth_part_frames(ts::source_dir() + s, kMaxParts, 8);
     ASSERT_TRUE(frames.ok()) << frames.error().message;
-    Result<PoseNetwork> f = build_pose_network(shipped(), nullptr, frames->camera, kMaxParts);
+    Result<PoseNetwork> f = build_pose_network(ts::shipped_model(), nullptr, frames->camera, kMaxParts);
     ASSERT_TRUE(f.ok()) << f.error().message;
     Result<PoseNetwork> q = build_pose_network(quantized_->path, nullptr, frames->camera, kMaxParts, true);
     ASSERT_TRUE(q.ok()) << q.error().message;

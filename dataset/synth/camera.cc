@@ -1,18 +1,17 @@
 #include "dataset/synth/camera.h"
 
 #include <cmath>
-#include <numbers>
+
+#include "common/angles.h"
 
 namespace dfgap::synth {
 namespace {
 
 using V = Eigen::Vector3d;
 
-double deg(double d) { return d * std::numbers::pi / 180; }
-
 // Pinhole intrinsics from the horizontal field of view, square pixels, centred.
 Eigen::Matrix3d intrinsics(const SynthConfig& c) {
-  const double f = (c.width / 2.0) / std::tan(deg(c.fov_deg) / 2);
+  const double f = (c.width / 2.0) / std::tan(radians(c.fov_deg) / 2);
   Eigen::Matrix3d K;
   K << f, 0, (c.width - 1) / 2.0, 0, f, (c.height - 1) / 2.0, 0, 0, 1;
   return K;
@@ -29,8 +28,8 @@ void look_at(CameraModel& cam, const V& position, const V& target) {
 
 // GAPartNet's renderer: a point on a sphere section around the origin, looking near the origin.
 void on_sphere(const SynthConfig& c, CameraModel& cam, Rng& rng) {
-  const double polar = deg(rng.uniform(c.polar_min_deg, c.polar_max_deg));
-  const double az = deg(rng.uniform(c.azimuth_min_deg, c.azimuth_max_deg));
+  const double polar = radians(rng.uniform(c.polar_min_deg, c.polar_max_deg));
+  const double az = radians(rng.uniform(c.azimuth_min_deg, c.azimuth_max_deg));
   const double r = rng.uniform(c.radius_min, c.radius_max);
   const V position = r * V(std::sin(polar) * std::cos(az), std::sin(polar) * std::sin(az), std::cos(polar));
   const V target(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
@@ -43,11 +42,11 @@ void in_front(const SynthConfig& c, const Eigen::AlignedBox3d& box, CameraModel&
   const V lo = box.min(), hi = box.max(), mid = box.center();
   const V aim(lo.x(), mid.y() + rng.uniform(-1, 1) * c.aim_fraction * (hi.y() - lo.y()) / 2,
               mid.z() + rng.uniform(-1, 1) * c.aim_fraction * (hi.z() - lo.z()) / 2);
-  const double cos_cone = std::cos(deg(c.front_cone_deg));
+  const double cos_cone = std::cos(radians(c.front_cone_deg));
   double yaw = 0, elevation = 0;
   for (int tries = 0; tries < 64; ++tries) {  // rejection: the corners of yaw x elevation leave the cone
-    yaw = deg(rng.uniform(-c.front_cone_deg, c.front_cone_deg));
-    elevation = deg(rng.uniform(c.elevation_min_deg, c.elevation_max_deg));
+    yaw = radians(rng.uniform(-c.front_cone_deg, c.front_cone_deg));
+    elevation = radians(rng.uniform(c.elevation_min_deg, c.elevation_max_deg));
     if (std::cos(yaw) * std::cos(elevation) >= cos_cone) break;
     yaw = elevation = 0;
   }

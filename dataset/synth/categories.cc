@@ -3,21 +3,18 @@
 #include <array>
 #include <cmath>
 #include <functional>
-#include <numbers>
 #include <string>
 
+#include "common/angles.h"
 #include "dataset/synth/parts.h"
 
 namespace dfgap::synth {
 namespace {
 
 using V = Eigen::Vector3d;
-constexpr double kPi = std::numbers::pi;
 const V kFront(-1, 0, 0);  // the object's front faces world -x
 const V kUp(0, 0, 1);
 const V kLeft(0, 1, 0);  // the viewer's left when facing the front
-
-double deg(double d) { return d * kPi / 180; }
 
 // A handle for a door or drawer front at surface point p: line (vertical or horizontal) or round.
 void add_front_handle(ArticulatedObject& o, Rng& rng, int parent, const V& p, const V& long_axis, double size,
@@ -37,7 +34,7 @@ int add_side_door(ArticulatedObject& o, Rng& rng, int parent, double x0, double 
   const V size(t, y1 - y0 - gap, z1 - z0 - gap);
   const double hinge_y = hinge_left ? y1 : y0;
   const int door = add_hinged_panel(o, parent, PartClass::kHingeDoor, c, size, V(x0 - t, hinge_y, c.z()), kUp, kFront,
-                                    deg(rng.uniform(70, 120)), material);
+                                    radians(rng.uniform(70, 120)), material);
   if (rng.chance(handle_probability)) {
     const double w = y1 - y0, free_y = hinge_left ? y0 + w * 0.12 : y1 - w * 0.12;
     const double hz = rng.chance(0.7) ? c.z() : z0 + (z1 - z0) * rng.uniform(0.55, 0.8);
@@ -52,7 +49,7 @@ int add_drop_door(ArticulatedObject& o, Rng& rng, int parent, double x0, double 
   const V c(x0 - t / 2, (y0 + y1) / 2, (z0 + z1) / 2);
   const V size(t, y1 - y0 - 0.004, z1 - z0 - 0.004);
   const int door = add_hinged_panel(o, parent, PartClass::kHingeDoor, c, size, V(x0 - t, c.y(), z0), kLeft, kFront,
-                                    deg(rng.uniform(60, 90)), pal.panel);
+                                    radians(rng.uniform(60, 90)), pal.panel);
   if (window)
     o.add(door, make_box(c + kFront * (t / 2 + 0.002) + kUp * ((z1 - z0) * 0.05),
                          V(0.004, (y1 - y0) * 0.7, (z1 - z0) * 0.45), pal.glass));
@@ -118,7 +115,7 @@ ArticulatedObject microwave(Rng& rng) {
   o.add(0, make_box(V(x0 + t / 2, (split - W / 2) / 2, H / 2), V(t, W / 2 + split, H - 0.002), pal.accent));
   const int door = add_hinged_panel(o, 0, PartClass::kHingeDoor, V(x0 - t / 2, (W / 2 + split) / 2, H / 2),
                                     V(t, W / 2 - split - 0.004, H - 0.004), V(x0 - t, W / 2, H / 2), kUp, kFront,
-                                    deg(rng.uniform(80, 110)), pal.panel);
+                                    radians(rng.uniform(80, 110)), pal.panel);
   o.add(door, make_box(V(x0 - t - 0.001, (W / 2 + split) / 2 + 0.02, H / 2), V(0.003, (W / 2 - split) * 0.6, H * 0.6),
                        pal.glass));
   if (rng.chance(0.6))
@@ -163,7 +160,7 @@ ArticulatedObject washing_machine(Rng& rng) {
     const double tk = 0.04;
     const V c = dc + kFront * (0.004 + tk / 2);
     const int door = add_hinged_panel(o, 0, PartClass::kHingeDoor, c, V(tk, 2 * r, 2 * r), V(c.x() - tk / 2, r, c.z()),
-                                      kUp, kFront, deg(rng.uniform(70, 110)), pal.panel);
+                                      kUp, kFront, radians(rng.uniform(70, 110)), pal.panel);
     o.links[door].mesh = make_cylinder(c - kFront * (tk / 2), c + kFront * (tk / 2), r, pal.panel, 36);
     o.add(door, make_cylinder(c + kFront * (tk / 2), c + kFront * (tk / 2 + 0.006), r * 0.7, pal.glass, 32));
     o.add(0, make_box(V(x0 - 0.005, 0, H - strip / 2), V(0.01, W, strip), pal.accent));
@@ -178,7 +175,7 @@ ArticulatedObject washing_machine(Rng& rng) {
     add_shell(o, 0, V(0, 0, H / 2), V(D, W, H), kUp, t, pal.body);
     o.add(0, make_box(V(D / 2 - 0.05, 0, H + strip / 2), V(0.1, W, strip), pal.accent));
     add_hinged_panel(o, 0, PartClass::kHingeLid, V(-0.05, 0, H + 0.01), V(D - 0.1, W - 0.02, 0.02),
-                     V(D / 2 - 0.1, 0, H + 0.02), kLeft, kUp, deg(rng.uniform(70, 100)), pal.panel);
+                     V(D / 2 - 0.1, 0, H + 0.02), kLeft, kUp, radians(rng.uniform(70, 100)), pal.panel);
     add_knob(o, 0, V(D / 2 - 0.1, W * 0.3, H + strip / 2), kFront, strip * 0.3, pal.knob);
     add_button_grid(o, rng, 0, V(D / 2 - 0.1, -W * 0.1, H + strip / 2), kFront, kLeft, kUp, W * 0.3, 0, 1,
                     rng.integer(2, 4), strip * 0.3, pal);
@@ -195,7 +192,7 @@ ArticulatedObject box(Rng& rng) {
   int lid;
   if (rng.chance(0.7)) {
     lid = add_hinged_panel(o, 0, PartClass::kHingeLid, V(0, 0, H + t / 2), V(D, W, t), V(D / 2, 0, H + t), kLeft, kUp,
-                           deg(rng.uniform(60, 130)), pal.panel);
+                           radians(rng.uniform(60, 130)), pal.panel);
     if (rng.chance(0.4)) add_round_handle(o, lid, V(-D * 0.35, 0, H + t), kUp, std::min(W, D) * 0.07, pal.handle);
   } else {
     // A lid sitting in the opening that lifts out along its outward normal, as every slider lid
@@ -231,7 +228,7 @@ ArticulatedObject bucket(Rng& rng) {
   o.add(0, make_box(V(0, r + 0.006, pz), V(0.03, 0.012, 0.03), pal.accent));
   o.add(0, make_box(V(0, -r - 0.006, pz), V(0.03, 0.012, 0.03), pal.accent));
   add_hinge_handle(o, 0, V(0, r + 0.012, pz), V(0, -r - 0.012, pz), kUp, r * rng.uniform(0.7, 1.1), 0.008,
-                   deg(-80), deg(80), pal.handle, true);
+                   radians(-80), radians(80), pal.handle, true);
   return o;
 }
 
@@ -247,7 +244,7 @@ ArticulatedObject toilet(Rng& rng) {
   o.add(0, make_box(V(tx, 0, Hb + tank_h / 2 - 0.05), V(tank_d, W * 1.05, tank_h), pal.body));
   const double lid_x0 = -0.06 - L * 0.375, lid_x1 = tx - tank_d / 2 - 0.005;
   add_hinged_panel(o, 0, PartClass::kHingeLid, V((lid_x0 + lid_x1) / 2, 0, Hb + 0.012),
-                   V(lid_x1 - lid_x0, W * 0.98, 0.022), V(lid_x1, 0, Hb + 0.023), kLeft, kUp, deg(rng.uniform(60, 100)),
+                   V(lid_x1 - lid_x0, W * 0.98, 0.022), V(lid_x1, 0, Hb + 0.023), kLeft, kUp, radians(rng.uniform(60, 100)),
                    pal.panel);
   const double tank_top = Hb + tank_h - 0.05;
   if (rng.chance(0.6))
@@ -272,7 +269,7 @@ ArticulatedObject coffee_machine(Rng& rng) {
                    pal.panel, false);
   else
     add_hinged_panel(o, 0, PartClass::kHingeLid, V(D * 0.22, 0, H + 0.08 + lid_t / 2), V(tank_d, tank_w, lid_t),
-                     V(D * 0.22 + tank_d / 2, 0, H + 0.08 + lid_t), kLeft, kUp, deg(rng.uniform(60, 110)), pal.panel);
+                     V(D * 0.22 + tank_d / 2, 0, H + 0.08 + lid_t), kLeft, kUp, radians(rng.uniform(60, 110)), pal.panel);
   const double face = x0;
   add_button_grid(o, rng, 0, V(face, 0, H * 0.78), kFront, kLeft, kUp, W * 0.6, H * 0.08, rng.integer(1, 2),
                   rng.integer(2, 4), std::min(W, H) * 0.08, pal);
@@ -294,7 +291,7 @@ ArticulatedObject trash_can(Rng& rng) {
   }
   if (rng.chance(0.6)) {
     const int lid = add_hinged_panel(o, 0, PartClass::kHingeLid, V(0, 0, h + 0.01), V(2 * r, 2 * r, 0.02),
-                                     V(r, 0, h + 0.02), kLeft, kUp, deg(rng.uniform(50, 100)), pal.panel);
+                                     V(r, 0, h + 0.02), kLeft, kUp, radians(rng.uniform(50, 100)), pal.panel);
     if (round) o.links[lid].mesh = make_cylinder(V(0, 0, h), V(0, 0, h + 0.02), r * 1.02, pal.panel, 32);
     if (rng.chance(0.4)) add_line_handle(o, lid, V(-r * 0.6, 0, h + 0.02), kUp, kLeft, r * 0.5, 0.012, pal.handle, true);
   } else {
@@ -404,10 +401,10 @@ ArticulatedObject suitcase(Rng& rng) {
   add_shell(o, 0, V(h / 2, 0, L / 2), V(h, Wd, L), kFront, 0.015, pal.body);
   const double hinge_y = rng.chance(0.5) ? Wd / 2 : -Wd / 2;
   add_hinged_panel(o, 0, PartClass::kHingeLid, V(-h * 0.4, 0, L / 2), V(h * 0.8, Wd, L), V(0, hinge_y, L / 2), kUp,
-                   kFront, deg(rng.uniform(40, 110)), pal.panel);
+                   kFront, radians(rng.uniform(40, 110)), pal.panel);
   const double px = h * 0.3, py = Wd * rng.uniform(0.15, 0.22);
   for (int s = -1; s <= 1; s += 2) o.add(0, make_box(V(px, s * py, L + 0.005), V(0.03, 0.02, 0.01), pal.accent));
-  add_hinge_handle(o, 0, V(px, py, L + 0.01), V(px, -py, L + 0.01), kUp, h * 0.6, 0.014, deg(-85), deg(85),
+  add_hinge_handle(o, 0, V(px, py, L + 0.01), V(px, -py, L + 0.01), kUp, h * 0.6, 0.014, radians(-85), radians(85),
                    pal.accent, false);
   if (rng.chance(0.5))
     add_line_handle(o, 0, V(h * 0.5, Wd / 2, L * 0.5), kLeft, kUp, L * 0.3, 0.012, pal.accent, true);

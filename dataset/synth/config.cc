@@ -6,13 +6,13 @@
 namespace dfgap::synth {
 namespace {
 
-constexpr std::array<std::string_view, 2> kNames = {"gapartnet", "gripper"};
+constexpr std::array<std::string_view, 2> kPresetNames = {"gapartnet", "gripper"};
 
 }  // namespace
 
-std::span<const std::string_view> preset_names() { return kNames; }
+std::span<const std::string_view> preset_names() { return kPresetNames; }
 
-std::string_view preset_name(CameraPreset preset) { return kNames[static_cast<size_t>(preset)]; }
+std::string_view preset_name(CameraPreset preset) { return kPresetNames[static_cast<size_t>(preset)]; }
 
 Result<SynthConfig> preset_config(std::string_view name) {
   SynthConfig c;

@@ -5,6 +5,9 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 add_library(dfgap_camera pixel_format.cc frame.cc frame_source.cc recording_format.cc recorder.cc
             replay_source.cc rgb_conversion.cc v4l2_source.cc libcamera_source.cc open_source.cc latest_buffer.cc
             reopening_source.cc)
+# Its own unit: included in a batch, GCC takes its Impl's anonymous-namespace members for a header's
+# (-Wsubobject-linkage).
+set_source_files_properties(libcamera_source.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_link_libraries(dfgap_camera PUBLIC dfgap_common opencv_core opencv_imgproc opencv_imgcodecs
                       PUBLIC Threads::Threads PRIVATE PkgConfig::LIBCAMERA PkgConfig::TURBOJPEG)
 

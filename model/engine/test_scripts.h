@@ -20,6 +20,9 @@ inline std::string source_dir() {
   return s != nullptr ? s : ".";
 }
 
+// The shipped float model, which the quantizer's tests calibrate and compare against.
+inline std::string shipped_model() { return source_dir() + "/model/weights/dfgap-edge.dfgap"; }
+
 inline std::filesystem::path temp_path(const std::string& what) {
   return std::filesystem::temp_directory_path() / ("dfgap_" + what + "_" + std::to_string(::getpid()));
 }

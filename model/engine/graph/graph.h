@@ -26,6 +26,8 @@ using Step = std::function<Status(std::span<const Tensor> views)>;
 // Makes a step once the views' arena addresses are known (at build): what an XNNPACK operator,
 // created and set up with fixed addresses, needs.
 using StepFactory = std::function<Result<Step>(std::span<const Tensor> views)>;
+// The view a step was given the id of.
+inline const Tensor& at(std::span<const Tensor> views, TensorId id) { return views[static_cast<size_t>(id)]; }
 
 class Graph {
  public:

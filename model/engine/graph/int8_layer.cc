@@ -47,8 +47,6 @@ Result<Int8LayerQuantization> int8_layer_quantization(const nlohmann::json& conf
 
 namespace {
 
-const Tensor& at(std::span<const Tensor> v, TensorId id) { return v[static_cast<size_t>(id)]; }
-
 struct Int8Weights {
   Tensor weights;
   Tensor bias;  // data null when the file has none

@@ -16,8 +16,6 @@
 
 namespace dfgap::engine::graph {
 
-static const Tensor& at(std::span<const Tensor> v, TensorId id) { return v[static_cast<size_t>(id)]; }
-
 void LiveLayers::step(std::string name, std::vector<TensorId> reads, std::vector<TensorId> writes, Run check,
                       Run run) {
   reads.push_back(count);

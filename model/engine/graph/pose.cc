@@ -17,7 +17,6 @@
 namespace dfgap::engine::graph {
 namespace {
 
-const Tensor& at(std::span<const Tensor> v, TensorId id) { return v[static_cast<size_t>(id)]; }
 const float* f32(std::span<const Tensor> v, TensorId id) { return at(v, id).as<const float>(); }
 float* out32(std::span<const Tensor> v, TensorId id) { return at(v, id).as<float>(); }
 

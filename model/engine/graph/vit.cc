@@ -13,8 +13,6 @@
 namespace dfgap::engine::graph {
 namespace {
 
-const Tensor& at(std::span<const Tensor> v, TensorId id) { return v[static_cast<size_t>(id)]; }
-
 // The 14 x 14 stride 14 convolution over the live crops; an i8 weight in the file (the
 // quantizer's, int8_layer.h) runs it as int8 between the float crops and patch features.
 Result<TensorId> patch_embed(LiveLayers& l, TensorId crops, int patch) {

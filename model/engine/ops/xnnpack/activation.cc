@@ -8,11 +8,11 @@ namespace dfgap::engine::ops::xnn {
 
 namespace {
 // Every activation here is XNNPACK's "nc" form over [rows, C] of the last dim.
-using Setup = xnn_status (*)(xnn_operator_t, size_t, const float*, float*, pthreadpool_t);
+using RowwiseSetup = xnn_status (*)(xnn_operator_t, size_t, const float*, float*, pthreadpool_t);
 
 template <class Create>
 Result<Operator> rowwise(const ThreadPool& pool, const Tensor& input, const Tensor& output, const char* what,
-                         const char* create_name, const char* setup_name, Setup setup, Create&& create) {
+                         const char* create_name, const char* setup_name, RowwiseSetup setup, Create&& create) {
   if (Status s = check_tensor(input, DType::kF32, -1, what); !s) return s.error();
   if (Status s = check_tensor(output, DType::kF32, -1, what); !s) return s.error();
   if (Status s = check_shape(output, input.shape, what); !s) return s.error();

@@ -12,7 +12,7 @@ namespace {
 using ops::testing::Owned;
 using ops::testing::QuantizedProblem;
 
-struct Case {
+struct ConvCase {
   const char* name;
   int64_t n, h, w, cin, cout, k;
   int stride, pad_tl, pad_br, dilation, groups;
@@ -21,7 +21,7 @@ struct Case {
 
 // Odd sizes, stride 2, symmetric and asymmetric padding, dilation, groups, depthwise, 1x1, the
 // ViT's 14x14 stride-14 patch embedding and Rolling-UNet's 3x3 stages.
-const Case kCases[] = {
+const ConvCase kConvCases[] = {
     {"3x3_same", 1, 9, 11, 5, 7, 3, 1, 1, 1, 1, 1, false, true},
     {"3x3_stride2_odd", 2, 13, 7, 3, 16, 3, 2, 1, 1, 1, 1, true, true},
     {"3x3_asymmetric_pad", 1, 8, 8, 4, 6, 3, 2, 0, 1, 1, 1, false, false},
@@ -33,7 +33,7 @@ const Case kCases[] = {
     {"wide", 1, 6, 6, 64, 32, 3, 1, 1, 1, 1, 1, true, true},
 };
 
-Conv2dParams params_of(const Case& c) {
+Conv2dParams params_of(const ConvCase& c) {
   Conv2dParams p;
   p.stride_h = p.stride_w = c.stride;
   p.pad_top = p.pad_left = c.pad_tl;
@@ -44,7 +44,7 @@ Conv2dParams params_of(const Case& c) {
   return p;
 }
 
-Shape out_shape(const Case& c) {
+Shape out_shape(const ConvCase& c) {
   Result<Shape> s = conv2d_output_shape(params_of(c), Shape{c.n, c.h, c.w, c.cin},
                                         Shape{c.cout, c.k, c.k, c.cin / c.groups});
   EXPECT_TRUE(s.ok());
@@ -53,7 +53,7 @@ Shape out_shape(const Case& c) {
 
 TEST(XnnConv2d, F32MatchesReferenceOnOneAndTwoThreads) {
   std::mt19937 rng(21);
-  for (const Case& c : kCases) {
+  for (const ConvCase& c : kConvCases) {
     const Conv2dParams p = params_of(c);
     Owned<float> x(Shape{c.n, c.h, c.w, c.cin}), w(Shape{c.cout, c.k, c.k, c.cin / c.groups}), b(Shape{c.cout});
     ops::testing::fill_uniform(x, rng, -1, 1);
@@ -74,7 +74,7 @@ TEST(XnnConv2d, F32MatchesReferenceOnOneAndTwoThreads) {
 
 TEST(XnnConv2d, Qc8WithinOneLsbOfReferenceOnOneAndTwoThreads) {
   std::mt19937 rng(22);
-  for (const Case& c : kCases) {
+  for (const ConvCase& c : kConvCases) {
     const Conv2dParams p = params_of(c);
     QuantizedProblem q(Shape{c.n, c.h, c.w, c.cin}, Shape{c.cout, c.k, c.k, c.cin / c.groups}, out_shape(c),
                        c.k * c.k * c.cin / c.groups, rng);

@@ -6,12 +6,12 @@
 namespace dfgap::engine::ops::xnn {
 
 namespace {
-using Create = xnn_status (*)(float, float, uint32_t, xnn_operator_t*);
-using Setup = xnn_status (*)(xnn_operator_t, size_t, const size_t*, size_t, const size_t*, const float*,
+using BinaryCreate = xnn_status (*)(float, float, uint32_t, xnn_operator_t*);
+using BinarySetup = xnn_status (*)(xnn_operator_t, size_t, const size_t*, size_t, const size_t*, const float*,
                              const float*, float*, pthreadpool_t);
 
 Result<Operator> binary(const ThreadPool& pool, const Tensor& a, const Tensor& b, const Tensor& output,
-                        const char* what, Create create, Setup setup, const char* create_name,
+                        const char* what, BinaryCreate create, BinarySetup setup, const char* create_name,
                         const char* setup_name) {
   if (Status s = check_binary(a, b, output, what); !s) return s.error();
   if (a.shape.rank > XNN_MAX_TENSOR_DIMS) return Error{std::string(what) + ": rank above XNN_MAX_TENSOR_DIMS"};

@@ -12,7 +12,7 @@ namespace {
 using ops::testing::Owned;
 using ops::testing::QuantizedProblem;
 
-struct Case {
+struct LinearCase {
   Shape in;
   int64_t out;
   bool relu;
@@ -24,12 +24,12 @@ struct Case {
   }
 };
 // Token tensors of the ViT (rows x dim), NHWC pixels of Lo2's per-pixel linears, odd sizes.
-const Case kCases[] = {{Shape{2, 7, 24}, 72, false}, {Shape{1, 5, 3, 13}, 11, true}, {Shape{1, 1}, 1, false},
+const LinearCase kLinearCases[] = {{Shape{2, 7, 24}, 72, false}, {Shape{1, 5, 3, 13}, 11, true}, {Shape{1, 1}, 1, false},
                        {Shape{50, 96}, 48, false}};
 
 TEST(XnnLinear, F32MatchesReferenceOnOneAndTwoThreads) {
   std::mt19937 rng(31);
-  for (const Case& c : kCases) {
+  for (const LinearCase& c : kLinearCases) {
     const int64_t in = c.in_features();
     const Shape out_shape = c.out_shape();
     Owned<float> x(c.in), w(Shape{c.out, in}), b(Shape{c.out}), want(out_shape), y1(out_shape), y2(out_shape);
@@ -48,7 +48,7 @@ TEST(XnnLinear, F32MatchesReferenceOnOneAndTwoThreads) {
 
 TEST(XnnLinear, Qc8WithinOneLsbOfReferenceOnOneAndTwoThreads) {
   std::mt19937 rng(32);
-  for (const Case& c : kCases) {
+  for (const LinearCase& c : kLinearCases) {
     const int64_t in = c.in_features();
     const Shape out_shape = c.out_shape();
     QuantizedProblem q(c.in, Shape{c.out, in}, out_shape, in, rng);

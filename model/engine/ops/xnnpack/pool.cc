@@ -6,12 +6,12 @@ namespace dfgap::engine::ops::xnn {
 
 namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
-using Setup = xnn_status (*)(xnn_operator_t, size_t, size_t, size_t, const float*, float*, pthreadpool_t);
+using PoolingSetup = xnn_status (*)(xnn_operator_t, size_t, size_t, size_t, const float*, float*, pthreadpool_t);
 
 // create(kernel, stride, channels, &raw) is the xnn_create_* call with no padding.
 template <class Create>
 Result<Operator> pooling(const ThreadPool& pool, const Pool2dParams& p, const Tensor& input, const Tensor& output,
-                         const char* create_name, const char* setup_name, Setup setup, Create&& create) {
+                         const char* create_name, const char* setup_name, PoolingSetup setup, Create&& create) {
   if (Status s = check_pool2d(p, input, output); !s) return s.error();
   xnn_operator_t raw = nullptr;
   const xnn_status cs = create(static_cast<uint32_t>(p.kernel), static_cast<uint32_t>(p.stride),
