@@ -18,7 +18,7 @@ endif()
 # Each target's sources compiled in batches of 16 as one unit: the headers (OpenCV, Eigen, spdlog,
 # CLI11, GoogleTest) then parse once per batch, not once per file, which is most of a cold build's
 # time; a fresh machine's test command builds the tree four times (native, arm64, ASan, TSan).
-# Names private to a file stay unique within its target. Measured: README.md ("cold build").
+# Names private to a file stay unique within its target. The cold run's figures: README.md.
 option(DFGAP_UNITY_BUILD "Compile each target's sources in batches (faster cold builds)" ON)
 set(CMAKE_UNITY_BUILD ${DFGAP_UNITY_BUILD})
 set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
