@@ -24,6 +24,10 @@ target_link_libraries(dfgap-edge PRIVATE dfgap_edge CLI11::CLI11)
 add_library(dfgap_edge_fixture fixture_recording.cc)
 target_link_libraries(dfgap_edge_fixture PUBLIC dfgap_common PRIVATE dfgap_camera opencv_core opencv_imgproc opencv_imgcodecs)
 
+# systemd's end of the notify socket, for the benches and tests below that run the health check.
+add_library(dfgap_notify_listener notify_listener.cc)
+target_link_libraries(dfgap_notify_listener PUBLIC dfgap_common)
+
 # The loop's overhead beyond inference as a ratio of the frame time (Google Benchmark; a tool,
 # not a timed test): build/app/edge/dfgap-edge-bench [--frames N] [--threads T].
 add_executable(dfgap-edge-bench loop_benchmark.cc)
@@ -33,7 +37,8 @@ target_link_libraries(dfgap-edge-bench PRIVATE dfgap_edge dfgap_edge_fixture ben
 # resident memory samples, the PLC's reads answered (a bench, #19's soak):
 # build/app/edge/dfgap-edge-soak [--soak-frames 10000]. It counts heap calls (malloc_counter.h).
 add_executable(dfgap-edge-soak loop_soak.cc)
-target_link_libraries(dfgap-edge-soak PRIVATE dfgap_edge dfgap_edge_fixture CLI11::CLI11 PkgConfig::HTTPLIB)
+target_link_libraries(dfgap-edge-soak PRIVATE dfgap_edge dfgap_edge_fixture dfgap_notify_listener CLI11::CLI11
+                      PkgConfig::HTTPLIB)
 
 if(DFGAP_TESTS)
   dfgap_test(edge_config_test config_test.cc)
@@ -62,7 +67,8 @@ if(DFGAP_TESTS)
 
   # Its own binary: it replaces malloc for the whole process to count allocations.
   dfgap_test(edge_loop_no_allocation_test loop_no_allocation_test.cc)
-  target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge dfgap_edge_fixture PkgConfig::HTTPLIB)
+  target_link_libraries(edge_loop_no_allocation_test PRIVATE dfgap_edge dfgap_edge_fixture dfgap_notify_listener
+                        PkgConfig::HTTPLIB)
 
   # The status page's parts and its server through a real HTTP client; its own binary (malloc_counter.h).
   dfgap_test(edge_status_server_test status_server_test.cc)
@@ -79,5 +85,5 @@ if(DFGAP_TESTS)
   # The health check on the real loop and model against a real notify socket: keep-alives stop while
   # a paced recording's camera is silent and come back with its frames.
   dfgap_test(edge_service_health_test service_health_test.cc service_notifier_test.cc)
-  target_link_libraries(edge_service_health_test PRIVATE dfgap_edge)
+  target_link_libraries(edge_service_health_test PRIVATE dfgap_edge dfgap_notify_listener)
 endif()

@@ -8,27 +8,26 @@
 // feed takes every frame on the publishing thread while a client polls the page's frame and
 // status over HTTP. The page's own threads (and the client's) allocate, by design, and are
 // marked exempt; the loop's three threads must still make no heap call.
-#include <sys/socket.h>
-#include <sys/un.h>
+#include <unistd.h>
 
 #include <atomic>
-#include <cstring>
 #include <filesystem>
+#include <string_view>
 #include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "app/edge/loop.h"
 #include "app/edge/clock.h"
 #include "app/edge/fixture_recording.h"
+#include "app/edge/loop.h"
+#include "app/edge/notify_listener.h"
 #include "app/edge/service.h"
 #include "app/edge/service_health.h"
 #include "app/edge/service_notifier.h"
 #include "app/edge/status_feed.h"
 #include "app/edge/status_server.h"
-#include "common/unique_fd.h"
 #include "common/malloc_counter.h"
 #include "hal/camera/replay_source.h"
 
@@ -82,14 +81,8 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
 
   // A notify socket as systemd gives one, keep-alives every 100 ms (WATCHDOG_USEC is twice that).
   const std::string socket_path = (dir.parent_path() / ("dfgap-notify-" + std::to_string(::getpid()))).string();
-  ::unlink(socket_path.c_str());
-  UniqueFd manager(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
-  ASSERT_EQ(::bind(manager.get(), reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
-  ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
-  ::setenv("WATCHDOG_USEC", "200000", 1);
+  auto manager = NotifyListener::bind(socket_path, "200000");
+  ASSERT_TRUE(manager.ok()) << manager.error().message;
   const ServiceNotifier notifier;
   ASSERT_EQ(notifier.keepalive_interval_ns(), 100'000'000);
 
@@ -102,16 +95,12 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
   // Its own thread allocates nothing while counting either (a fixed buffer, plain counters).
   std::atomic<int> ready{0}, keepalives{0};
   std::atomic<bool> reading{true};
-  const timeval wait{0, 100000};
-  ASSERT_EQ(::setsockopt(manager.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait), 0);
   std::thread reader([&] {
-    char message[1024];
+    char buffer[1024];
     while (reading) {
-      const ssize_t got = ::recv(manager.get(), message, sizeof message - 1, 0);
-      if (got <= 0) continue;
-      message[got] = 0;
-      ready += std::strncmp(message, "READY=1\n", 8) == 0;
-      keepalives += std::strncmp(message, "WATCHDOG=1\n", 11) == 0;
+      const std::string_view message = (*manager)->receive(buffer);
+      ready += message.starts_with("READY=1\n");
+      keepalives += message.starts_with("WATCHDOG=1\n");
     }
   });
   StatusFeed feed(320, 320, config.model.max_parts);
@@ -179,9 +168,7 @@ TEST(EdgeLoopNoAllocation, WholeLoopOverFramesAfterWarmup) {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
   reading = false;
   reader.join();
-  ::unlink(socket_path.c_str());
-  ::unsetenv("NOTIFY_SOCKET");
-  ::unsetenv("WATCHDOG_USEC");
+  manager->reset();  // NOTIFY_SOCKET unset, the socket removed
   EXPECT_EQ(ready, 1);
   EXPECT_GE(keepalives_at_end - keepalives_at_start, uint64_t{kCounted} / 2) << "keep-alives in the counted frames";
   EXPECT_EQ(uint64_t(keepalives.load()), health.keepalives());

@@ -12,8 +12,6 @@
 //   build/app/edge/dfgap-edge-soak [--soak-frames 10000] [--warmup 100] [--threads 1]
 #include <fcntl.h>
 #include <modbus.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -31,6 +29,7 @@
 #include "app/edge/clock.h"
 #include "app/edge/fixture_recording.h"
 #include "app/edge/loop.h"
+#include "app/edge/notify_listener.h"
 #include "app/edge/plc_interface.h"
 #include "app/edge/service.h"
 #include "app/edge/service_health.h"
@@ -62,43 +61,21 @@ long resident_kib() {
   return resident_pages * (::sysconf(_SC_PAGESIZE) / 1024);
 }
 
-// systemd's end of the notify socket: counts keep-alives, allocating nothing.
-class FakeManager {
+// Counts the keep-alives that reach the notify socket, on a thread of its own that allocates nothing.
+class KeepaliveCounter {
  public:
-  static Result<std::unique_ptr<FakeManager>> bind(const std::string& path) {
-    ::unlink(path.c_str());
-    UniqueFd fd(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
-    if (!fd) return Error{std::string("socket: ") + std::strerror(errno)};
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
-    if (::bind(fd.get(), reinterpret_cast<sockaddr*>(&address), sizeof address) != 0)
-      return Error{"bind " + path + ": " + std::strerror(errno)};
-    const timeval wait{0, 100000};
-    ::setsockopt(fd.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
-    return std::unique_ptr<FakeManager>(new FakeManager(std::move(fd), path));
-  }
-  ~FakeManager() {
+  explicit KeepaliveCounter(const NotifyListener& listener)
+      : reader_([this, &listener] {
+          char message[1024];
+          while (reading_) keepalives_ += listener.receive(message).starts_with("WATCHDOG=1\n");
+        }) {}
+  ~KeepaliveCounter() {
     reading_ = false;
     reader_.join();
-    ::unlink(path_.c_str());
   }
   int keepalives() const { return keepalives_; }
 
  private:
-  FakeManager(UniqueFd fd, std::string path) : fd_(std::move(fd)), path_(std::move(path)) {
-    reader_ = std::thread([this] {
-      char message[1024];
-      while (reading_) {
-        const ssize_t got = ::recv(fd_.get(), message, sizeof message - 1, 0);
-        if (got <= 0) continue;
-        message[got] = 0;
-        keepalives_ += std::strncmp(message, "WATCHDOG=1\n", 11) == 0;
-      }
-    });
-  }
-  UniqueFd fd_;
-  std::string path_;
   std::atomic<bool> reading_{true};
   std::atomic<int> keepalives_{0};
   std::thread reader_;
@@ -152,10 +129,9 @@ int soak(const SoakArgs& args) {
   Publisher publisher(hs, config.grasp, base_from_camera(config), monotonic_ns());
 
   const std::string socket_path = (work / "notify").string();
-  auto manager = FakeManager::bind(socket_path);
-  if (!manager) return setup_error(manager.error().message);
-  ::setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
-  ::setenv("WATCHDOG_USEC", "2000000", 1);  // keep-alives every second
+  auto listener = NotifyListener::bind(socket_path, "2000000");  // keep-alives every second
+  if (!listener) return setup_error(listener.error().message);
+  const KeepaliveCounter manager(**listener);
   const ServiceNotifier notifier;
   std::atomic<bool> stop{false};
   ServiceHealth health(notifier, hs, HealthOptions{.heartbeat_ms = config.modbus.handshake.heartbeat_ms}, stop);
@@ -246,8 +222,6 @@ int soak(const SoakArgs& args) {
   plc_client.join();
   browser.join();
   page->reset();
-  ::unsetenv("NOTIFY_SOCKET");
-  ::unsetenv("WATCHDOG_USEC");
   if (!ran) return setup_error("the loop ended: " + ran.error().message);
   const int counted = frames - args.warmup;
   if (counted < args.frames) {
@@ -273,10 +247,10 @@ int soak(const SoakArgs& args) {
               growth, args.max_rss_growth_kib);
   std::printf("soak: PLC reads answered %ld of %ld; page requests answered %ld of %ld; %d keep-alives\n",
               plc_answered.load(), plc_reads.load(), page_answered.load(), page_requests.load(),
-              (*manager)->keepalives());
+              manager.keepalives());
   std::filesystem::remove_all(work);
   const bool ok = heap_calls == 0 && growth <= args.max_rss_growth_kib && plc_reads > 0 &&
-                  plc_answered == plc_reads && page_answered > 0 && (*manager)->keepalives() > 0;
+                  plc_answered == plc_reads && page_answered > 0 && manager.keepalives() > 0;
   std::printf("soak: %s\n", ok ? "passed" : "FAILED");
   return ok ? 0 : 1;
 }

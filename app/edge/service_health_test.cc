@@ -4,17 +4,15 @@
 // camera sends nothing; a source whose next() hangs (a capture thread stuck in a driver) stops them
 // and a "stalled" status says why, and they come back when it returns. A timer thread would have
 // kept pinging through the hang.
-#include <sys/socket.h>
-#include <sys/un.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <mutex>
-#include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -23,10 +21,10 @@
 
 #include "app/edge/clock.h"
 #include "app/edge/loop.h"
+#include "app/edge/notify_listener.h"
 #include "app/edge/service.h"
 #include "app/edge/service_health.h"
 #include "app/edge/service_notifier.h"
-#include "common/unique_fd.h"
 #include "hal/camera/recorder.h"
 #include "hal/camera/replay_source.h"
 
@@ -115,67 +113,29 @@ struct LoopRun {
   int64_t t0 = 0;
 };
 
-// A service manager's notify socket in a temporary folder, named by NOTIFY_SOCKET with
-// WATCHDOG_USEC while it lives.
-class FakeManager {
- public:
-  FakeManager(const char* what, const char* watchdog_usec)
-      : dir_(std::filesystem::temp_directory_path() /
-             ("dfgap-health-" + std::string(what) + "-" + std::to_string(::getpid()))),
-        fd_(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0)) {
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    const std::string path = (dir_ / "notify").string();
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
-    const timeval wait{0, 100000};
-    bound_ = ::bind(fd_.get(), reinterpret_cast<sockaddr*>(&address), sizeof address) == 0 &&
-             ::setsockopt(fd_.get(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait) == 0;
-    ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
-    ::setenv("WATCHDOG_USEC", watchdog_usec, 1);
-  }
-  ~FakeManager() {
-    ::unsetenv("NOTIFY_SOCKET");
-    ::unsetenv("WATCHDOG_USEC");
-    std::filesystem::remove_all(dir_);
-  }
-  bool bound() const { return bound_; }
-  // One message, or nothing after 100 ms.
-  std::optional<std::string> receive() const {
-    char message[1024];
-    const ssize_t got = ::recv(fd_.get(), message, sizeof message, 0);
-    if (got <= 0) return std::nullopt;
-    return std::string(message, size_t(got));
-  }
-  // What has come, without waiting.
-  std::vector<std::string> drain() const {
-    std::vector<std::string> out;
-    char message[1024];
-    for (ssize_t got; (got = ::recv(fd_.get(), message, sizeof message, MSG_DONTWAIT)) > 0;)
-      out.emplace_back(message, size_t(got));
-    return out;
-  }
-
- private:
-  std::filesystem::path dir_;
-  UniqueFd fd_;
-  bool bound_ = false;
-};
+// A service manager's notify socket in the temporary folder, one per test process and use.
+std::unique_ptr<NotifyListener> listen(const char* what, const char* watchdog_usec) {
+  auto listener = NotifyListener::bind(
+      std::filesystem::temp_directory_path() / ("dfgap-health-" + std::string(what) + "-" + std::to_string(::getpid())),
+      watchdog_usec);
+  EXPECT_TRUE(listener.ok()) << listener.error().message;
+  return listener.ok() ? std::move(*listener) : nullptr;
+}
 
 // The real loop over `source` until it ends, with the health check and a notify socket listening.
 LoopRun run_loop(camera::FrameSource& source) {
   LoopRun run;
-  const FakeManager manager("loop", "1000000");  // keep-alives every 0.5 s
-  EXPECT_TRUE(manager.bound());
+  const auto manager = listen("loop", "1000000");  // keep-alives every 0.5 s
+  if (!manager) return run;
   std::mutex mu;
   std::atomic<bool> reading{true};
   std::thread reader([&] {
     while (reading) {
-      std::optional<std::string> message = manager.receive();
-      if (!message) continue;
+      char buffer[1024];
+      const std::string_view message = manager->receive(buffer);
+      if (message.empty()) continue;
       std::lock_guard lock(mu);
-      run.received.push_back({monotonic_ns(), std::move(*message)});
+      run.received.push_back({monotonic_ns(), std::string(message)});
     }
   });
   const ServiceNotifier notifier;
@@ -311,9 +271,9 @@ TEST(ServiceHealth, KeepalivesStopWhileTheCaptureThreadHangsAndComeBackAfter) {
 // so they stop and a status line says why. The loop's passes are given by hand; the notifier and
 // its socket, the handshake and its heartbeat are the real ones.
 TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
-  FakeManager manager("gpio", "400000");  // keep-alives every 0.2 s
-  ASSERT_TRUE(manager.bound());
-  const auto drain = [&] { return manager.drain(); };
+  const auto manager = listen("gpio", "400000");  // keep-alives every 0.2 s
+  ASSERT_TRUE(manager);
+  const auto drain = [&] { return manager->drain(); };
   const ServiceNotifier notifier;  // sd_notify reads NOTIFY_SOCKET on each send: unset at the end
 
   plc::HandshakeConfig hc;
@@ -364,8 +324,8 @@ TEST(ServiceHealth, EmptyTriggerWaitsStopCountingWhenTheTriggerInputFails) {
 // notifier and handshake (keep-alives every 0.2 s); the passes are given by hand.
 template <class Pass>
 std::vector<std::string> statuses_after_ready(LoopProgress p, Pass pass) {
-  FakeManager manager("by-hand", "400000");  // keep-alives every 0.2 s
-  EXPECT_TRUE(manager.bound());
+  const auto manager = listen("by-hand", "400000");  // keep-alives every 0.2 s
+  if (!manager) return {};
   const ServiceNotifier notifier;
   plc::HandshakeConfig hc;
   hc.heartbeat_ms = 20;
@@ -384,7 +344,7 @@ std::vector<std::string> statuses_after_ready(LoopProgress p, Pass pass) {
   }
   std::this_thread::sleep_for(milliseconds(200));  // the notifier's thread sends
   std::vector<std::string> out;
-  for (std::string& m : manager.drain())
+  for (std::string& m : manager->drain())
     if (m.rfind("STATUS=stalled", 0) == 0) out.push_back(std::move(m));
   return out;
 }
