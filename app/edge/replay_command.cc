@@ -95,6 +95,7 @@ int replay_command(const ReplayArgs& args) {
     camera::ReplayConfig rc;
     rc.path = in.split ? p / "rgb" : p;
     rc.paced = config.camera.options.paced;
+    rc.image_fps = config.camera.options.fps;
     rc.log = [](const std::string& line) { spdlog::warn("replay: {}", line); };
     auto src = camera::ReplaySource::open(rc);
     if (!src) {

@@ -52,6 +52,7 @@ Result<std::unique_ptr<FrameSource>> open_source(const std::string& spec, const 
     ReplayConfig c;
     c.path = arg;
     c.paced = o.paced;
+    c.image_fps = o.fps;
     c.loop = o.loop;
     c.log = o.log;
     return upcast(ReplaySource::open(c));

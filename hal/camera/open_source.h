@@ -13,7 +13,7 @@ struct SourceOptions {
   uint32_t width = 640;
   uint32_t height = 480;
   PixelFormat format = PixelFormat::kYUYV;
-  uint32_t fps = 30;
+  uint32_t fps = 30;  // replay of an image folder: the rate its images are given
   uint32_t buffers = 4;
   bool paced = false;  // replay only
   bool loop = false;   // replay only

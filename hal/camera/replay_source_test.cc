@@ -10,6 +10,7 @@
 
 #include "common/crc32.h"
 #include "common/little_endian.h"
+#include "hal/camera/open_source.h"
 #include "hal/camera/recorder.h"
 #include "hal/camera/rgb_conversion.h"
 #include "hal/camera/test_util.h"
@@ -421,6 +422,28 @@ TEST(ReplaySource, ImageDirectoryWithBadImages) {
   EXPECT_TRUE(mentions(problems, "view1b.png", "image is 32x32"));
   EXPECT_TRUE(mentions(problems, "view1c.jpg", "offset 0: not a decodable"));
   EXPECT_EQ((*src)->stats().rejected, 2u);
+}
+
+// A folder of images has no timestamps: they are given the configured camera rate, which paced
+// replay then keeps (here 10 fps, so three frames are 200 ms apart end to end).
+TEST(ReplaySource, ImageDirectoryGetsTheConfiguredRate) {
+  testing::ScratchDir dir;
+  for (int i = 0; i < 3; ++i)
+    cv::imwrite((dir.path() / ("view" + std::to_string(i) + ".png")).string(), cv::Mat(8, 8, CV_8UC3, cv::Scalar(i)));
+  SourceOptions o;
+  o.fps = 10;
+  o.paced = true;
+  auto src = open_source("replay:" + dir.path().string(), o);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  Frame f;
+  std::vector<std::chrono::nanoseconds> recorded;
+  const auto t0 = monotonic_now();
+  while ((*src)->next(std::chrono::seconds(1), f) == Grab::kFrame) recorded.push_back(f.t_driver);
+  const auto took = monotonic_now() - t0;
+  ASSERT_EQ(recorded.size(), 3u);
+  EXPECT_EQ(recorded[1] - recorded[0], std::chrono::milliseconds(100));
+  EXPECT_EQ(recorded[2] - recorded[1], std::chrono::milliseconds(100));
+  EXPECT_GE(took, std::chrono::milliseconds(195));
 }
 
 }  // namespace
