@@ -28,13 +28,25 @@ void mixture_components(const float* raw_mu, const float* raw_sigma2, const floa
   for (int i = 0; i < k; ++i) rho[i] = rho_max * std::tanh(raw_rho[i]);
 }
 
-// gaussian_log_density's expressions in their order, then exp, so the float32 rounding
-// follows the reference's step by step.
 void mixture_density_map(const float* mu, const float* sigma, const float* rho, int k,
                          const float* pi_logits, const float* bg_logit, int h, int w, float* out) {
-  const auto kk = static_cast<size_t>(k);
+  mixture_density_rows(mu, sigma, rho, k, pi_logits, bg_logit, h, w, 0, h, out);
+}
+
+// gaussian_log_density's expressions in their order, then exp, so the float32 rounding
+// follows the reference's step by step; its normalising term, the same for every pixel, is
+// computed once per component.
+void mixture_density_rows(const float* mu, const float* sigma, const float* rho, int k,
+                          const float* pi_logits, const float* bg_logit, int h, int w, int y_begin, int y_end,
+                          float* out) {
+  const auto kk = static_cast<size_t>(std::clamp(k, 0, kMaxMixtureComponents));
   const float two_pi = static_cast<float>(2.0 * std::numbers::pi);
-  for (int y = 0; y < h; ++y) {
+  float log_norm[kMaxMixtureComponents];
+  for (size_t j = 0; j < kk; ++j) {
+    const float r = rho[j];
+    log_norm[j] = std::log(two_pi * sigma[2 * j] * sigma[2 * j + 1] * std::sqrt(1.0f - r * r));
+  }
+  for (int y = y_begin; y < y_end; ++y) {
     const float gy = (static_cast<float>(y) + 0.5f) / static_cast<float>(h);
     for (int x = 0; x < w; ++x) {
       const float gx = (static_cast<float>(x) + 0.5f) / static_cast<float>(w);
@@ -50,7 +62,7 @@ void mixture_density_map(const float* mu, const float* sigma, const float* rho, 
         const float dy = (gy - mu[2 * j + 1]) / sy;
         const float one_minus = 1.0f - r * r;
         const float z = (dx * dx + dy * dy - 2.0f * r * dx * dy) / (2.0f * one_minus);
-        const float log_p = -z - std::log(two_pi * sx * sy * std::sqrt(one_minus));
+        const float log_p = -z - log_norm[j];
         o[j] = o[j] / sum * std::exp(log_p);
       }
       o[kk] = 1.0f / (1.0f + std::exp(-bg_logit[pixel]));

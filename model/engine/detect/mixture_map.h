@@ -14,10 +14,18 @@ void coordinate_grid(int h, int w, int channels, int channel, float* map);
 void mixture_components(const float* raw_mu, const float* raw_sigma2, const float* raw_rho, int k,
                         float rho_max, float* mu, float* sigma, float* rho);
 
+// The most components the density map takes: its per-component constants live on the stack.
+constexpr int kMaxMixtureComponents = 64;
+
 // P (h, w, k + 1) NHWC from the components and the per-pixel branches, pi_logits (h, w, k)
 // and bg_logit (h, w): channel j < k is softmax_k(pi)_j * exp(log p_j) (eqs 1-4), channel k is
-// sigmoid(bg).
+// sigmoid(bg). k is 1..kMaxMixtureComponents.
 void mixture_density_map(const float* mu, const float* sigma, const float* rho, int k,
                          const float* pi_logits, const float* bg_logit, int h, int w, float* out);
+// mixture_density_map's rows [y_begin, y_end) only, the same values: how a graph splits it
+// across threads.
+void mixture_density_rows(const float* mu, const float* sigma, const float* rho, int k,
+                          const float* pi_logits, const float* bg_logit, int h, int w, int y_begin, int y_end,
+                          float* out);
 
 }  // namespace dfgap::engine::detect

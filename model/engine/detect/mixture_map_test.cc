@@ -1,5 +1,6 @@
 #include "model/engine/detect/mixture_map.h"
 
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -28,6 +29,21 @@ TEST(DetectMixtureMap, MatchesMixtureProbabilityModel) {
                       fx.f("bg_logit").data(), h, w, out.data());
   // relative 1e-4: exp(-z) turns the float32 rounding of a large z into a relative error
   testing::expect_near_all(out, testing::chw_to_hwc(fx.f("prob_map"), k + 1, h, w), 1e-4f, 1e-30f, "P");
+}
+
+// Rows computed in two ranges (as the graph's threads do) are the whole map's, bit for bit.
+TEST(DetectMixtureMap, RowRangesMakeTheWholeMap) {
+  Fixture fx("mixture");
+  const int k = 32, h = 16, w = 12;
+  const std::vector<float> pi = testing::chw_to_hwc(fx.f("pi_logits"), k, h, w);
+  const size_t n = static_cast<size_t>(h * w * (k + 1));
+  std::vector<float> whole(n), split(n, -1.0f);
+  mixture_density_map(fx.f("mu").data(), fx.f("sigma").data(), fx.f("rho").data(), k, pi.data(),
+                      fx.f("bg_logit").data(), h, w, whole.data());
+  for (const auto& [begin, end] : {std::pair{0, 5}, std::pair{5, h}})
+    mixture_density_rows(fx.f("mu").data(), fx.f("sigma").data(), fx.f("rho").data(), k, pi.data(),
+                         fx.f("bg_logit").data(), h, w, begin, end, split.data());
+  EXPECT_EQ(split, whole);
 }
 
 TEST(DetectMixtureMap, CoordinateGridIntoItsChannels) {

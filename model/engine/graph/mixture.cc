@@ -1,6 +1,7 @@
 #include "model/engine/graph/mixture.h"
 
 #include "model/engine/detect/mixture_map.h"
+#include "model/engine/graph/backend.h"
 
 namespace dfgap::engine::graph {
 namespace {
@@ -40,6 +41,8 @@ Result<MixtureOutputs> add_mixture(Layers& l, const std::string& m, TensorId x) 
   Result<TensorId> raw_rho = l.linear(m + ".rho", *pooled);
   if (!raw_rho) return raw_rho.error();
   const int64_t k = l.graph.shape(*raw_rho)[3];
+  if (k < 1 || k > detect::kMaxMixtureComponents)
+    return Error{m + ": " + std::to_string(k) + " components, not 1.." + std::to_string(detect::kMaxMixtureComponents)};
   if (l.graph.shape(*raw_mu)[3] != 2 * k || l.graph.shape(*raw_sigma2)[3] != 2 * k)
     return Error{m + ": mu and sigma2 must have 2 K outputs for K = " + std::to_string(k) + " components"};
   MixtureOutputs out{};
@@ -61,12 +64,15 @@ Result<MixtureOutputs> add_mixture(Layers& l, const std::string& m, TensorId x) 
   out.pi_logits = *pi;
   out.map = l.graph.tensor(m + ".map", Shape{1, h, w, k + 1});
   const TensorId pl = *pi, bl = *bg, map = out.map;
-  l.graph.step(m + ".map", {mu, sg, rh, pl, bl}, {map}, [=](std::span<const Tensor> v) {
-    auto at = [&](TensorId id) { return v[static_cast<size_t>(id)].as<const float>(); };
-    detect::mixture_density_map(at(mu), at(sg), at(rh), static_cast<int>(k), at(pl), at(bl), h, w,
-                                v[static_cast<size_t>(map)].as<float>());
-    return Status::Ok();
-  });
+  // Every pixel on its own: split by rows across the pool's threads (3.6 ms on one thread, edge).
+  add_row_parallel_step(l, m + ".map", {mu, sg, rh, pl, bl}, {map}, h,
+                        [=](std::span<const Tensor> v, int64_t begin, int64_t end) {
+                          auto in = [&](TensorId id) { return at(v, id).as<const float>(); };
+                          detect::mixture_density_rows(in(mu), in(sg), in(rh), static_cast<int>(k), in(pl), in(bl),
+                                                       h, w, static_cast<int>(begin), static_cast<int>(end),
+                                                       at(v, map).as<float>());
+                          return Status::Ok();
+                        });
   Result<TensorId> f = l.conv(m + ".fuse.0", "", map, conv_params(3, true));
   if (!f) return f.error();
   out.features = *f;
