@@ -5,8 +5,9 @@
 # and a new machine has only what is committed: `run` is the one command that goes on anywhere.
 #
 #   deploy/train.sh run     make what is missing (build, benchmark, pose windows), restore, and
-#                           train both stages side by side, one thread each, until the schedules
-#                           end or SIGINT / SIGTERM (each stage checkpoints on the way out)
+#                           train both stages side by side, the cores shared among the stages not
+#                           yet finished, until the schedules end or SIGINT / SIGTERM (each stage
+#                           checkpoints on the way out)
 #   deploy/train.sh save    pack both runs into model/weights/run-state/ (commit them), with their
 #                           logs and validation curves under docs/results/training/
 #   deploy/train.sh curves  score the snapshots not yet scored on 100 val views, draw the curves
@@ -22,9 +23,10 @@ stages=(seg pose)
 
 # The shipped schedule. A resumed run keeps the configuration stored in its checkpoint.
 snapshots() { for i in $(seq 1000 1000 "$1"); do printf -- '--snapshot-at %d ' "$i"; done; }
-seg_args=(--stage seg --config gripper --iterations 20000 --threads 1
+seg_iterations=20000 pose_iterations=30000
+seg_args=(--stage seg --config gripper --iterations $seg_iterations
   --set train.lr=0.0005 --set train.balance_power=1.0 --set train.checkpoint_every=100)
-pose_args=(--stage pose --config gripper --iterations 30000 --threads 1
+pose_args=(--stage pose --config gripper --iterations $pose_iterations
   --set train.batch=32 --set train.checkpoint_every=200)
 # bfloat16 autocast where the CPU has bfloat16 instructions (there, dfgap.autocast_bench: pose
 # 0.38x and seg 0.73x the float32 step time at the same loss); elsewhere it would be emulated
@@ -64,19 +66,34 @@ lowest_priority() {
   if [ -w "/proc/$1/autogroup" ]; then echo 19 > "/proc/$1/autogroup" || true; fi
 }
 
+# The last iteration a stage's run has logged (0 before its first).
+logged() {
+  local log=$runs/$1-gripper/log.csv last=0
+  [ -f "$log" ] && last=$(tail -1 "$log" | cut -d, -f1)
+  [[ $last =~ ^[0-9]+$ ]] && echo "$last" || echo 0
+}
+
 run() {
   ensure_tools
   ensure_data
   restore
   mkdir -p "$runs"
+  # The cores shared by the stages still to train: a finished stage's trainer only checks and exits.
+  local left=0
+  (($(logged seg) < seg_iterations)) && left=$((left + 1))
+  (($(logged pose) < pose_iterations)) && left=$((left + 1))
+  local threads=$(($(nproc) / (left > 0 ? left : 1)))
+  ((threads >= 1)) || threads=1
+  seg_args+=(--threads "$threads")
+  pose_args+=(--threads "$threads")
   cd model/train
   # Each trainer in a session of its own at the lowest priority: with the kernel's autogroups
   # (Debian's default) nice alone weighs only within a session, so a trainer started from a shell
   # took a full core from builds and tests started from another one.
-  setsid nice -n 19 $py -m dfgap.train "${seg_args[@]}" $(snapshots 20000) --train "$data/train" \
+  setsid nice -n 19 $py -m dfgap.train "${seg_args[@]}" $(snapshots $seg_iterations) --train "$data/train" \
     --out "$runs/seg-gripper" --quiet >>"$runs/seg-gripper.out" 2>&1 &
   local seg=$!
-  setsid nice -n 19 $py -m dfgap.train "${pose_args[@]}" $(snapshots 30000) --train "$data/train" \
+  setsid nice -n 19 $py -m dfgap.train "${pose_args[@]}" $(snapshots $pose_iterations) --train "$data/train" \
     --out "$runs/pose-gripper" --quiet >>"$runs/pose-gripper.out" 2>&1 &
   local pose=$!
   lowest_priority $seg
