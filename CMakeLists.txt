@@ -22,6 +22,10 @@ endif()
 option(DFGAP_UNITY_BUILD "Compile each target's sources in batches (faster cold builds)" ON)
 set(CMAKE_UNITY_BUILD ${DFGAP_UNITY_BUILD})
 set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
+# __FILE__ (GoogleTest's failure lines) relative to the checkout: a batch includes its sources by
+# absolute path, and with that path in the preprocessed text ccache would miss for every other
+# clone (CI builds a fresh one each time).
+add_compile_options(-fmacro-prefix-map=${CMAKE_SOURCE_DIR}/=)
 
 # The libFuzzer targets (the model-file loader, the recording reader, the Modbus request handling)
 # under ASan and UBSan; deploy/fuzz.sh configures a clang build with this on. Each target compiles
