@@ -97,20 +97,19 @@ Result<Detections> add_box_head(Layers& l, const nlohmann::json& seg, std::span<
   l.graph.step_at_build(
       "seg.det.postprocess", {lg, dl, props, pcount}, {scratch, o.boxes, o.scores, o.labels, o.count},
       [=](std::span<const Tensor> v) -> Result<Step> {
-        auto at = [&](TensorId id) -> const Tensor& { return v[static_cast<size_t>(id)]; };
-        const Tensor &cv = at(pcount), &sv = at(scratch);
+        const Tensor &cv = at(v, pcount), &sv = at(v, scratch);
         if (cv.dtype != DType::kI32 || !(cv.shape == Shape{1})) return Error{"seg.det.postprocess: bad proposal count"};
         detect::ScratchCarver carver({sv.as<std::byte>(), sv.bytes()});
         const detect::DetectionScratch s = detect::DetectionScratch::carve(carver, static_cast<int>(rows), cfg.num_classes);
         if (!carver.ok()) return Error{"seg.det.postprocess: scratch smaller than planned"};
-        const float* lgp = at(lg).as<const float>();
-        const float* dlp = at(dl).as<const float>();
-        const auto* pp = at(props).as<const detect::Box>();
+        const float* lgp = at(v, lg).as<const float>();
+        const float* dlp = at(v, dl).as<const float>();
+        const auto* pp = at(v, props).as<const detect::Box>();
         const auto cap = static_cast<size_t>(cfg.max_detections);
-        auto* boxes = at(o.boxes).as<detect::Box>();
-        float* scores = at(o.scores).as<float>();
-        auto* labels = at(o.labels).as<int32_t>();
-        auto* count = at(o.count).as<int32_t>();
+        auto* boxes = at(v, o.boxes).as<detect::Box>();
+        float* scores = at(v, o.scores).as<float>();
+        auto* labels = at(v, o.labels).as<int32_t>();
+        auto* count = at(v, o.count).as<int32_t>();
         const auto c = static_cast<size_t>(cfg.num_classes);
         return Step([=](std::span<const Tensor>) {
           const auto n = static_cast<size_t>(live_rows(cv, rows));

@@ -51,8 +51,9 @@ Result<MixtureOutputs> add_mixture(Layers& l, const std::string& m, TensorId x) 
   out.rho = l.graph.tensor(m + ".rho", Shape{k});
   const TensorId rm = *raw_mu, rs = *raw_sigma2, rr = *raw_rho, mu = out.mu, sg = out.sigma, rh = out.rho;
   l.graph.step(m + ".components", {rm, rs, rr}, {mu, sg, rh}, [=](std::span<const Tensor> v) {
-    auto at = [&](TensorId id) { return v[static_cast<size_t>(id)].as<float>(); };
-    detect::mixture_components(at(rm), at(rs), at(rr), static_cast<int>(k), kMixtureRhoMax, at(mu), at(sg), at(rh));
+    auto data = [&](TensorId id) { return at(v, id).as<float>(); };
+    detect::mixture_components(data(rm), data(rs), data(rr), static_cast<int>(k), kMixtureRhoMax, data(mu), data(sg),
+                               data(rh));
     return Status::Ok();
   });
   Result<TensorId> pi = l.conv(m + ".pi", "", *e, conv_params(1, false));

@@ -42,28 +42,27 @@ Result<PartCrops> add_part_crops(GraphBuilder& b, const nlohmann::json& pose, co
   b.step("pose.crop", {in.image, in.masks, in.classes, in.count},
          {o.crops, o.geometry, o.boxes, o.classes, o.source, o.count, scratch},
          [=](std::span<const Tensor> v) -> Status {
-           auto at = [&](TensorId id) -> const Tensor& { return v[static_cast<size_t>(id)]; };
-           const int32_t n = *at(in.count).as<const int32_t>();
+           const int32_t n = *at(v, in.count).as<const int32_t>();
            if (n < 0 || n > P) return Error{"mask count " + std::to_string(n) + " outside 0.." + std::to_string(P)};
-           const uint8_t* rgb = at(in.image).as<const uint8_t>();
+           const uint8_t* rgb = at(v, in.image).as<const uint8_t>();
            int32_t made = 0;
            for (int32_t m = 0; m < n; ++m) {
-             const uint8_t* mask = at(in.masks).as<const uint8_t>() + int64_t{m} * h * w;
+             const uint8_t* mask = at(v, in.masks).as<const uint8_t>() + int64_t{m} * h * w;
              detect::CropBox box;
              if (!detect::mask_box(mask, h, w, context, &box, min_side)) continue;
-             detect::crop_part(rgb, mask, h, w, box, size, gain, at(scratch).as<uint8_t>(),
-                               at(o.crops).as<float>() + int64_t{made} * size * size * 3);
+             detect::crop_part(rgb, mask, h, w, box, size, gain, at(v, scratch).as<uint8_t>(),
+                               at(v, o.crops).as<float>() + int64_t{made} * size * size * 3);
              const std::array<float, 4> g = detect::crop_geometry(box, cam.fx, cam.fy, cam.cx, cam.cy);
-             for (int i = 0; i < 4; ++i) at(o.geometry).as<float>()[4 * made + i] = g[static_cast<size_t>(i)];
-             float* bx = at(o.boxes).as<float>() + 3 * made;
+             for (int i = 0; i < 4; ++i) at(v, o.geometry).as<float>()[4 * made + i] = g[static_cast<size_t>(i)];
+             float* bx = at(v, o.boxes).as<float>() + 3 * made;
              bx[0] = static_cast<float>(box.u);
              bx[1] = static_cast<float>(box.v);
              bx[2] = static_cast<float>(box.side);
-             at(o.classes).as<int32_t>()[made] = at(in.classes).as<const int32_t>()[m];
-             at(o.source).as<int32_t>()[made] = m;
+             at(v, o.classes).as<int32_t>()[made] = at(v, in.classes).as<const int32_t>()[m];
+             at(v, o.source).as<int32_t>()[made] = m;
              ++made;
            }
-           *at(o.count).as<int32_t>() = made;
+           *at(v, o.count).as<int32_t>() = made;
            return Status::Ok();
          });
   return out;

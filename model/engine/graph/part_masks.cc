@@ -28,14 +28,13 @@ Result<PartMasks> add_part_masks(Layers& l, int image_size, const Detections& de
   l.graph.step_at_build(
       "seg.det.paste_masks", {d.boxes, d.count, mask_probs}, {p.masks, p.detection, p.count},
       [=](std::span<const Tensor> v) -> Result<Step> {
-        auto at = [&](TensorId id) -> const Tensor& { return v[static_cast<size_t>(id)]; };
-        const Tensor& cv = at(d.count);
+        const Tensor& cv = at(v, d.count);
         if (cv.dtype != DType::kI32 || !(cv.shape == Shape{1})) return Error{"seg.det.paste_masks: bad detection count"};
-        const auto* boxes = at(d.boxes).as<const detect::Box>();
-        const float* probs = at(mask_probs).as<const float>();
-        auto* masks = at(p.masks).as<uint8_t>();
-        auto* index = at(p.detection).as<int32_t>();
-        auto* count = at(p.count).as<int32_t>();
+        const auto* boxes = at(v, d.boxes).as<const detect::Box>();
+        const float* probs = at(v, mask_probs).as<const float>();
+        auto* masks = at(v, p.masks).as<uint8_t>();
+        auto* index = at(v, p.detection).as<int32_t>();
+        auto* count = at(v, p.count).as<int32_t>();
         const size_t plane = static_cast<size_t>(height) * static_cast<size_t>(width);
         const auto per_mask = static_cast<size_t>(m * m);
         return Step([=](std::span<const Tensor>) {

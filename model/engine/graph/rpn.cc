@@ -111,21 +111,20 @@ Result<RpnOutputs> add_rpn(Layers& l, const nlohmann::json& seg, std::span<const
   const int max_level_i = static_cast<int>(max_level), candidates_i = static_cast<int>(candidates);
   l.graph.step("seg.rpn.proposals", reads, {scratch, o.boxes, o.scores, o.count},
                [=](std::span<const Tensor> v) -> Status {
-                 auto at = [&](TensorId id) -> const Tensor& { return v[static_cast<size_t>(id)]; };
                  std::array<detect::RpnLevel, kMaxLevels> lv;
                  for (size_t i = 0; i < heads.size(); ++i)
-                   lv[i] = {{at(heads[i].logits).as<const float>(), heads[i].count},
-                            {at(heads[i].deltas).as<const float>(), 4 * heads[i].count},
+                   lv[i] = {{at(v, heads[i].logits).as<const float>(), heads[i].count},
+                            {at(v, heads[i].deltas).as<const float>(), 4 * heads[i].count},
                             {heads[i].anchors, heads[i].count}};
-                 detect::ScratchCarver carver({at(scratch).as<std::byte>(), at(scratch).bytes()});
+                 detect::ScratchCarver carver({at(v, scratch).as<std::byte>(), at(v, scratch).bytes()});
                  const detect::RpnScratch s = detect::RpnScratch::carve(carver, max_level_i, candidates_i);
                  if (!carver.ok()) return Error{"RPN scratch smaller than planned"};
-                 const Tensor& boxes = at(o.boxes);
+                 const Tensor& boxes = at(v, o.boxes);
                  const auto rows = static_cast<size_t>(boxes.shape[0]);
                  const int n = detect::rpn_proposals(std::span(lv).first(heads.size()), cfg, side, side, s,
-                                                     {boxes.as<detect::Box>(), rows}, {at(o.scores).as<float>(), rows});
+                                                     {boxes.as<detect::Box>(), rows}, {at(v, o.scores).as<float>(), rows});
                  if (n < 0) return Error{"RPN scratch too small for the levels"};
-                 *at(o.count).as<int32_t>() = n;
+                 *at(v, o.count).as<int32_t>() = n;
                  return Status::Ok();
                });
   return out;
