@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 
 #include "model/engine/detect/affine_crop.h"
 
@@ -10,21 +12,36 @@ namespace dfgap::engine::detect {
 namespace {
 constexpr float kMean[3] = {0.485f, 0.456f, 0.406f};
 constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
+
+// A part covers a few rows of the view: the others are skipped 8 bytes at a time.
+bool row_empty(const uint8_t* row, int w) {
+  uint64_t any = 0;
+  int x = 0;
+  for (; x + 8 <= w; x += 8) {
+    uint64_t word;
+    std::memcpy(&word, row + x, sizeof word);
+    any |= word;
+  }
+  for (; x < w; ++x) any |= row[x];
+  return any == 0;
+}
 }  // namespace
 
 bool mask_box(const uint8_t* mask, int h, int w, double crop_context, CropBox* box, double min_side) {
-  int x0 = w, x1 = -1, y0 = h, y1 = -1;
-  for (int y = 0; y < h; ++y) {
-    const uint8_t* row = mask + static_cast<size_t>(y) * static_cast<size_t>(w);
-    for (int x = 0; x < w; ++x) {
-      if (!row[x]) continue;
-      x0 = std::min(x0, x);
-      x1 = std::max(x1, x);
-      y0 = std::min(y0, y);
-      y1 = std::max(y1, y);
-    }
+  const auto row_at = [&](int y) { return mask + static_cast<size_t>(y) * static_cast<size_t>(w); };
+  int y0 = 0, y1 = h - 1;
+  while (y0 < h && row_empty(row_at(y0), w)) ++y0;
+  if (y0 == h) return false;
+  while (row_empty(row_at(y1), w)) --y1;
+  int x0 = w, x1 = -1;
+  for (int y = y0; y <= y1; ++y) {
+    const uint8_t* row = row_at(y);
+    int a = 0, b = w - 1;
+    while (a < x0 && !row[a]) ++a;
+    while (b > x1 && !row[b]) --b;
+    x0 = std::min(x0, a);
+    x1 = std::max(x1, b);
   }
-  if (x1 < 0) return false;
   const double side = std::max(crop_context * std::max(x1 - x0 + 1, y1 - y0 + 1), min_side);
   *box = CropBox{(x0 + x1) / 2.0, (y0 + y1) / 2.0, side};
   return true;

@@ -1,5 +1,8 @@
 #include "model/engine/detect/part_crop.h"
 
+#include <algorithm>
+#include <random>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -50,6 +53,33 @@ TEST(DetectPartCrop, MinimumSideWidensTheCropOfASmallPart) {
   ASSERT_TRUE(mask_box(mask.data(), 100, 100, 1.3, &box, 40.0));
   EXPECT_DOUBLE_EQ(box.side, 40.0);
   EXPECT_DOUBLE_EQ(box.u, 51.5);
+}
+
+// The row-skipping scan against every pixel visited: random rectangles and specks on views whose
+// width is and is not a multiple of 8, a part on the first or last row and column among them.
+TEST(DetectPartCrop, MaskBoxFindsTheExtremePixels) {
+  std::mt19937 rng(7);
+  for (const auto& [h, w] : {std::pair{48, 64}, std::pair{37, 61}, std::pair{1, 9}}) {
+    for (int trial = 0; trial < 200; ++trial) {
+      std::vector<uint8_t> mask(static_cast<size_t>(h * w), 0);
+      const int specks = 1 + static_cast<int>(rng() % 4);
+      for (int k = 0; k < specks; ++k) {
+        const int y = static_cast<int>(rng() % static_cast<unsigned>(h)), x = static_cast<int>(rng() % static_cast<unsigned>(w));
+        const int y2 = std::min(h, y + 1 + static_cast<int>(rng() % 5)), x2 = std::min(w, x + 1 + static_cast<int>(rng() % 9));
+        for (int yy = y; yy < y2; ++yy)
+          for (int xx = x; xx < x2; ++xx) mask[static_cast<size_t>(yy * w + xx)] = kMaskInside;
+      }
+      int x0 = w, x1 = -1, y0 = h, y1 = -1;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if (mask[static_cast<size_t>(y * w + x)]) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+      CropBox box;
+      ASSERT_TRUE(mask_box(mask.data(), h, w, 1.0, &box, 0.0));
+      EXPECT_DOUBLE_EQ(box.u, (x0 + x1) / 2.0) << h << "x" << w << " trial " << trial;
+      EXPECT_DOUBLE_EQ(box.v, (y0 + y1) / 2.0) << h << "x" << w << " trial " << trial;
+      EXPECT_DOUBLE_EQ(box.side, std::max(x1 - x0 + 1, y1 - y0 + 1)) << h << "x" << w << " trial " << trial;
+    }
+  }
 }
 
 TEST(DetectPartCrop, EmptyMaskHasNoBox) {

@@ -37,7 +37,7 @@ Box box_to_view(const Box& box, int net_size, int height, int width) {
   return Box{box.x1 * sx, box.y1 * sy, box.x2 * sx, box.y2 * sy};
 }
 
-void paste_mask(const float* mask, int m, const Box& box, int height, int width, float threshold,
+bool paste_mask(const float* mask, int m, const Box& box, int height, int width, float threshold,
                 uint8_t* out) {
   std::memset(out, 0, static_cast<size_t>(height) * static_cast<size_t>(width));
   // expand_masks / expand_boxes: the mask padded by one zero pixel each side, the box grown by
@@ -59,6 +59,7 @@ void paste_mask(const float* mask, int m, const Box& box, int height, int width,
                                               : mask[static_cast<size_t>(r - 1) * static_cast<size_t>(m) +
                                                      static_cast<size_t>(c - 1)];
   };
+  uint8_t any = 0;
   for (int64_t y = y0; y < y1; ++y) {
     const Axis ay = linear_axis(static_cast<int>(y - by0), padded, h);
     uint8_t* row = out + static_cast<size_t>(y) * static_cast<size_t>(width);
@@ -69,8 +70,10 @@ void paste_mask(const float* mask, int m, const Box& box, int height, int width,
       const float bottom = at(ay.i1, ax.i0) * ax.w0 + at(ay.i1, ax.i1) * ax.w1;
       const float v = top * ay.w0 + bottom * ay.w1;
       row[x] = v > threshold ? kMaskInside : uint8_t{0};
+      any |= row[x];
     }
   }
+  return any != 0;
 }
 
 }  // namespace dfgap::engine::detect

@@ -17,10 +17,10 @@ Box box_to_view(const Box& box, int net_size, int height, int width);
 
 // mask (m x m, row-major, probabilities) into out (height x width, row-major): kMaskInside
 // where the bilinearly resized, padded mask is > threshold inside the box's pixel range, 0
-// elsewhere. Every pixel of out is written. A box wholly outside the image gives an empty mask
-// (torchvision raises there; detections are clipped to the image first). Allocates nothing:
-// the resize is evaluated per output pixel.
-void paste_mask(const float* mask, int m, const Box& box, int height, int width, float threshold,
+// elsewhere. Every pixel of out is written; returns whether any is inside. A box wholly outside
+// the image gives an empty mask (torchvision raises there; detections are clipped to the image
+// first). Allocates nothing: the resize is evaluated per output pixel.
+bool paste_mask(const float* mask, int m, const Box& box, int height, int width, float threshold,
                 uint8_t* out);
 
 }  // namespace dfgap::engine::detect

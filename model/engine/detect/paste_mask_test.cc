@@ -1,5 +1,6 @@
 #include "model/engine/detect/paste_mask.h"
 
+#include <algorithm>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -20,7 +21,8 @@ TEST(DetectPasteMask, MatchesPasteMasksInImage) {
   const int h = 48, w = 64;
   std::vector<uint8_t> out(static_cast<size_t>(h * w));
   for (size_t i = 0; i < boxes.size(); ++i) {
-    paste_mask(&masks[i * 28 * 28], 28, boxes[i], h, w, 0.5f, out.data());
+    const bool any = paste_mask(&masks[i * 28 * 28], 28, boxes[i], h, w, 0.5f, out.data());
+    EXPECT_EQ(any, std::find(out.begin(), out.end(), kMaskInside) != out.end()) << "mask " << i;
     int inter = 0, uni = 0, differ = 0;
     for (size_t p = 0; p < out.size(); ++p) {
       const bool a = out[p] == kMaskInside, b = binary[i * out.size() + p] > 0.5f;
@@ -38,16 +40,16 @@ TEST(DetectPasteMask, MatchesPasteMasksInImage) {
 TEST(DetectPasteMask, BoxOutsideTheImageIsEmpty) {
   const std::vector<float> mask(28 * 28, 1.0f);
   std::vector<uint8_t> out(32 * 32, 7);
-  paste_mask(mask.data(), 28, Box{-40, -40, -20, -25}, 32, 32, 0.5f, out.data());
+  EXPECT_FALSE(paste_mask(mask.data(), 28, Box{-40, -40, -20, -25}, 32, 32, 0.5f, out.data()));
   for (uint8_t v : out) ASSERT_EQ(v, 0);
-  paste_mask(mask.data(), 28, Box{40, 40, 60, 60}, 32, 32, 0.5f, out.data());
+  EXPECT_FALSE(paste_mask(mask.data(), 28, Box{40, 40, 60, 60}, 32, 32, 0.5f, out.data()));
   for (uint8_t v : out) ASSERT_EQ(v, 0);
 }
 
 TEST(DetectPasteMask, FullMaskFillsItsBox) {
   const std::vector<float> mask(28 * 28, 1.0f);
   std::vector<uint8_t> out(32 * 32);
-  paste_mask(mask.data(), 28, Box{4, 6, 20, 14}, 32, 32, 0.5f, out.data());
+  EXPECT_TRUE(paste_mask(mask.data(), 28, Box{4, 6, 20, 14}, 32, 32, 0.5f, out.data()));
   EXPECT_EQ(out[10 * 32 + 12], kMaskInside);
   EXPECT_EQ(out[2 * 32 + 2], 0);
   EXPECT_EQ(out[10 * 32 + 25], 0);

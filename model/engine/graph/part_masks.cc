@@ -42,11 +42,11 @@ Result<PartMasks> add_part_masks(Layers& l, int image_size, const Detections& de
           size_t kept = 0;
           for (size_t j = 0; j < n && kept < static_cast<size_t>(parts); ++j) {
             uint8_t* mask = masks + kept * plane;
-            detect::paste_mask(probs + j * per_mask, static_cast<int>(m),
-                               detect::box_to_view(boxes[j], image_size, height, width), height, width,
-                               kMaskThreshold, mask);
             // an empty mask gives no crop (crop.mask_box): the next detection takes its place
-            if (std::find(mask, mask + plane, detect::kMaskInside) == mask + plane) continue;
+            if (!detect::paste_mask(probs + j * per_mask, static_cast<int>(m),
+                                    detect::box_to_view(boxes[j], image_size, height, width), height, width,
+                                    kMaskThreshold, mask))
+              continue;
             index[kept++] = static_cast<int32_t>(j);
           }
           *count = static_cast<int32_t>(kept);

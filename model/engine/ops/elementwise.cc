@@ -22,7 +22,9 @@ static Status binary(const Tensor& a, const Tensor& b, const Tensor& output, con
   const int64_t n = a.shape.elements(), nb = b.shape.elements();
   const float *x = a.as<const float>(), *y = b.as<const float>();
   float* z = output.as<float>();
-  for (int64_t i = 0; i < n; ++i) z[i] = op(x[i], y[i % nb]);
+  // row by row over b: a modulo per element keeps the loop from vectorizing
+  for (int64_t r = 0; r < n; r += nb)
+    for (int64_t j = 0; j < nb; ++j) z[r + j] = op(x[r + j], y[j]);
   return Status::Ok();
 }
 
