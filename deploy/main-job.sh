@@ -11,7 +11,7 @@ cd "$root"
 # are built, in the same configuration, by the test command (deploy/test.sh).
 bash deploy/setup.sh dfgap-edge dfgap-eval
 
-fixture=tests/fixtures/tiny
+fixture=tests/fixtures/gripper  # four views of the shipped model's benchmark (wrist camera, 24 parts)
 model=${DFGAP_MODEL:-model/weights/dfgap-edge-int8.dfgap}
 out=${1:-out/main-job}
 rm -rf "$out"

@@ -15,16 +15,19 @@ build/quantize/dfgap-quantize --model model/weights/dfgap-edge.dfgap --calibrati
   --frames 16 --sqnr-frames 4 --method mse --min-sqnr-db 20 --threads 2 \
   --out model/weights/dfgap-edge-int8.dfgap --report "$out/report.json"
 
-# Float and int8 side by side through the application's replay, scored by the evaluator: every
-# 5th view of the synthetic test splits (100 each; generated here if missing, ~2 minutes), with
-# the application's own settings (score threshold 0.05, 16 parts a frame): what the unit reports.
-data=${DFGAP_DATA:-data/gapart-synth}
-[ -f "$data/test-unseen/index.txt" ] || build/dataset/synth/dfgap-synth generate --out "$data" --splits test-seen test-unseen
+# Float and int8 side by side through the application's replay, scored by the evaluator: the
+# gripper benchmark's test splits (the benchmark the model is trained on; generated here if
+# missing), every view (DFGAP_EVAL_EVERY=N: every Nth), with the application's own settings
+# (score threshold 0.05, 16 parts a frame): what the unit reports.
+data=${DFGAP_DATA:-data/gapart-synth-gripper}
+every=${DFGAP_EVAL_EVERY:-1}
+[ -f "$data/test-unseen/index.txt" ] ||
+  build/dataset/synth/dfgap-synth generate --camera gripper --out "$data" --splits test-seen test-unseen
 splits=()
 for split in test-seen test-unseen; do
   sub="$out/views/$split"
   rm -rf "$sub" && mkdir -p "$sub"
-  awk 'NR % 5 == 1' "$data/$split/index.txt" > "$sub/index.txt"
+  awk -v every="$every" '(NR - 1) % every == 0' "$data/$split/index.txt" > "$sub/index.txt"
   src=$(realpath "$data/$split")
   for d in rgb depth segmentation metafile bbox; do mkdir -p "$sub/$d"; done
   while read -r v; do  # the chosen views' files, linked (the readers list a split's folders)
@@ -46,6 +49,6 @@ for kind in float int8; do
 done
 /usr/bin/python3 quantize/quantization_report.py --quantize "$out/report.json" \
   --float-eval "$out/float/report.json" --int8-eval "$out/int8/report.json" \
-  --command "bash deploy/quantize.sh" > "$out/quantization.md"
+  --command "bash deploy/quantize.sh" --every "$every" > "$out/quantization.md"
 mv "$out/quantization.md" docs/quantization.md
 echo "quantize: model/weights/dfgap-edge-int8.dfgap, docs/quantization.md"

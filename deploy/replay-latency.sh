@@ -21,8 +21,8 @@ fps=${2:-4}
 bash deploy/setup.sh dfgap-edge >/dev/null
 edge=build/app/edge/dfgap-edge
 model=${DFGAP_MODEL:-model/weights/dfgap-edge-int8.dfgap}
-view=tests/fixtures/tiny/test-seen
-busiest=Box_200000_0_0  # 17 detections with the shipped model
+view=tests/fixtures/gripper/test-seen
+busiest=Remote_200001_0_0  # 13 buttons, 640x480
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -23,7 +23,7 @@ namespace {
 
 namespace ts = engine::test_scripts;
 
-std::string views() { return ts::source_dir() + "/tests/fixtures/tiny/test-unseen"; }
+std::string views() { return ts::source_dir() + "/tests/fixtures/gripper/test-unseen"; }
 
 // dfgap-quantize's passes, in process.
 Result<std::string> quantize(size_t frames, double min_sqnr) {
@@ -69,11 +69,12 @@ double box_iou(const float* a, const float* b) {
   return u > 0 ? i / u : 0.0;
 }
 
-// The int8 graph against the float one on a view: the pyramid and the mixture model within
-// 24 dB SQNR, and the top proposals found again. Measured (4 calibration frames): with the first
-// edge model 37-53 dB; with the shipped one, whose trained backbone spreads its activations
-// wider, the pyramid 25.5-27.2 dB, the mixture 30.5-52.4 dB, 50 of 50 proposals found again. What
-// the unit reports moves less: AP50 within 0.9 of float on 200 test views (docs/quantization.md).
+// The int8 graph against the float one on a view of the model's benchmark: the pyramid and the
+// mixture model within 24 dB SQNR, and the top proposals found again. Measured (4 calibration
+// frames, the gripper model on the gripper fixture's first unseen view): the pyramid 27.5-32.2 dB,
+// the mixture 32.0-46.9 dB, 50 of 50 proposals found again; on a view of the other benchmark (far,
+// small objects the model was not trained for) p2 fell to 20.3 dB. What the unit reports moves
+// less: AP50 within 0.44 of float on 1,000 test views (docs/quantization.md).
 void compare_with_float(const engine::ops::xnn::ThreadPool* pool) {
   Result<std::string> bytes = quantize(4, 20.0);
   ASSERT_TRUE(bytes) << bytes.error().message;

@@ -171,12 +171,11 @@ TEST_F(PoseInt8, MostPoseLayersAreInt8) {
 }
 
 // The golden view's two crops are two parts of the per-part spread that
-// CloseToFloatOnTheFixtureViewsParts measures (worst 8.7 deg, 38 cm), so their bound is a worst
-// case, not a median. Measured (8 calibration views): with the first edge model's crops 1.1 deg
-// and 3.4 cm; with the shipped model's detections (other crops, the same pose weights) 3.9 deg
-// and 0.47 m, keypoints 45 dB, the ViT's tokens 22 dB; the same on XNNPACK. The translation is
-// the weak output: the t branch's middle layer quantizes at 26.5 dB (out/quantize/report.json).
-constexpr double kGoldenMaxDeg = 6.0, kGoldenMaxShiftM = 0.6;
+// CloseToFloatOnTheFixtureViewsParts measures, so their bound is a worst case, not a median. The
+// golden view is of the far-camera benchmark, outside what the shipped (gripper) model was trained
+// for. Measured (8 calibration views): 5.6 deg and 1.7 cm, keypoints 40 dB, the ViT's tokens
+// 22 dB, the same on XNNPACK; the shipped int8 model (16 views) 2.3 deg and 0.5 cm.
+constexpr double kGoldenMaxDeg = 8.0, kGoldenMaxShiftM = 0.1;
 TEST_F(PoseInt8, CloseToFloatOnTheGoldenCrops) {
   compare(nullptr, "pose int8, reference", kGoldenMaxDeg, kGoldenMaxShiftM, 35.0);
 }
@@ -188,7 +187,7 @@ TEST_F(PoseInt8, CloseToFloatOnTheGoldenCropsWithXnnpack) {
 }
 
 // The committed int8 model (deploy/quantize.sh: 16 calibration views) loads and poses the
-// golden crops close to float too (measured: 2.3 deg, 0.21 m).
+// golden crops close to float too (measured: 2.3 deg, 0.5 cm).
 TEST_F(PoseInt8, TheShippedInt8ModelIsCloseToFloat) {
   const std::string model = ts::source_dir() + "/model/weights/dfgap-edge-int8.dfgap";
   Result<engine::ops::xnn::ThreadPool> pool = engine::ops::xnn::ThreadPool::create(2);
@@ -196,18 +195,16 @@ TEST_F(PoseInt8, TheShippedInt8ModelIsCloseToFloat) {
   compare_model(model, &*pool, "shipped int8 model, xnnpack", kGoldenMaxDeg, kGoldenMaxShiftM, 35.0);
 }
 
-// Through the crop step on the fixture splits' ground-truth parts (views the calibration did not
-// see): the rotation angle and translation shift between the int8 and the float stage per part.
-// Measured over 12 parts: rotation median 0.95, worst 8.7 deg; translation median 1.4 cm, worst
-// 38 cm. Keeping one group float at a time (the ViT blocks, the patch embedding, the geometry
-// MLP, the keypoint or depth head, the x / y / t branches) leaves the worst part at 8.3-8.8 deg;
-// the keypoint encoding's w_sh float: 4.5 deg, w_sh and enc_proj: 2.7 deg. Translation is judged
-// against the float model's own error on the same parts (ground truth, camera frame): measured
-// 2026-12-22, float median 39.4 cm, worst 83.0 cm; int8 median 36.7 cm, worst 84.4 cm.
+// Through the crop step on the gripper fixture's ground-truth parts (views the calibration did
+// not see): the rotation angle and translation shift between the int8 and the float stage per
+// part. Measured over 24 parts: rotation median 1.29, worst 11.1 deg; translation median 1.8 cm,
+// worst 10 cm. Translation is judged against the float model's own error on the same parts
+// (ground truth, camera frame): measured 2026-12-25, float median 13.6 cm, worst 52.7 cm; int8
+// median 13.2 cm, worst 52.7 cm.
 TEST_F(PoseInt8, CloseToFloatOnTheFixtureViewsParts) {
   ASSERT_TRUE(quantized_);
   std::vector<double> angles, shifts, float_errors, int8_errors;  // translation errors against the truth
-  for (const char* s : {"/tests/fixtures/tiny/test-seen", "/tests/fixtures/tiny/test-unseen"}) {
+  for (const char* s : {"/tests/fixtures/gripper/test-seen", "/tests/fixtures/gripper/test-unseen"}) {
     Result<PartFrames> frames = ground_truth_part_frames(ts::source_dir() + s, kMaxParts, 8);
     ASSERT_TRUE(frames.ok()) << frames.error().message;
     Result<PoseNetwork> f = build_pose_network(ts::shipped_model(), nullptr, frames->camera, kMaxParts);
@@ -249,7 +246,7 @@ TEST_F(PoseInt8, CloseToFloatOnTheFixtureViewsParts) {
   std::printf("translation error against the truth: float median %.4f, worst %.4f m; int8 median %.4f, worst %.4f m\n",
               median(float_errors), float_worst, median(int8_errors), int8_worst);
   EXPECT_LE(median(angles), 1.5);
-  EXPECT_LE(worst, 12.0);
+  EXPECT_LE(worst, 15.0);
   EXPECT_LE(median(shifts), 0.03);
   // Quantization costs at most 3 cm of the median error and 10 cm of the worst part's, and no
   // part moves from float by more than half of float's own worst error.

@@ -28,9 +28,10 @@ def num(v, digits=2):
     return "-" if v is None else f"{round(v, digits) + 0.0:.{digits}f}"  # + 0.0: no "-0.00"
 
 
-def accuracy(lines, f, q):
+def accuracy(lines, f, q, every):
     lines += ["## Accuracy: float and int8 on the same views", "",
-              "`dfgap-edge replay` of each model on every 5th view of the synthetic test splits (100 per split), "
+              "`dfgap-edge replay` of each model on "
+              + ("every view" if every == 1 else f"every {every}th view") + " of the gripper benchmark's test splits, "
               "scored by the evaluator (`dfgap-eval`, docs/evaluation.md), with the application's settings (score "
               "threshold 0.05, at most 16 parts a frame). AP in %, rotation error in degrees, translation error in cm (true positives at IoU 0.50); "
               "delta = int8 - float. The issue's target: int8 within 1.0 AP50 and 0.5 degree of float.", "",
@@ -55,6 +56,7 @@ def main():
     ap.add_argument("--float-eval")
     ap.add_argument("--int8-eval")
     ap.add_argument("--command", required=True)
+    ap.add_argument("--every", type=int, default=1, help="the replays scored every Nth view of each test split")
     a = ap.parse_args()
     r = load(a.quantize)
     layers = r["layers"]
@@ -63,7 +65,7 @@ def main():
     pose = cal.get("pose", {})
     lines = ["# int8 quantization", "",
              "The shipped int8 model `model/weights/dfgap-edge-int8.dfgap` is made from the shipped float model "
-             "and the shipped calibration frames (`model/weights/calibration/`: 16 views of the synthetic val split with their part annotations) "
+             "and the shipped calibration frames (`model/weights/calibration/`: views of the gripper benchmark's val split with their part annotations, made by `deploy/make-calibration.sh`) "
              "by `dfgap-quantize` (`quantize/`). Every figure on this page comes from one run of", "",
              f"    {a.command}", "",
              "which rewrites this file. The same inputs give the same bytes (`quantize_test`'s "
@@ -91,7 +93,7 @@ def main():
              "into the weight columns, spreads each row's range over channels that one per-row scale cannot serve; "
              "the other layers below the threshold are listed with their SQNR below.", ""]
     if a.float_eval and a.int8_eval:
-        accuracy(lines, load(a.float_eval), load(a.int8_eval))
+        accuracy(lines, load(a.float_eval), load(a.int8_eval), a.every)
     else:
         lines += ["## Accuracy", "", "Not measured in this run (no evaluator reports given).", ""]
     by = r["int8_bytes_by_dtype"]

@@ -69,7 +69,7 @@ run_config() {
   fi
   if [ ! -f "$dir/frame/frame.json" ] || [ "$model" -nt "$dir/frame/frame.json" ] ||
      [ model/bench/torch_peer.py -nt "$dir/frame/frame.json" ]; then
-    $py model/bench/torch_peer.py frame --model "$model" --split tests/fixtures/tiny/test-seen --out "$dir/frame"
+    $py model/bench/torch_peer.py frame --model "$model" --split tests/fixtures/gripper/test-unseen --out "$dir/frame"
   fi
   for t in $threads; do
     local ours=() peers=()

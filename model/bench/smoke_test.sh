@@ -9,7 +9,7 @@ root=$(pwd)
 model=$root/model/weights/dfgap-edge.dfgap
 rm -rf "$out" && mkdir -p "$out"
 py=/usr/bin/python3
-$py model/bench/torch_peer.py frame --model "$model" --split tests/fixtures/tiny/test-seen --out "$out/frame"
+$py model/bench/torch_peer.py frame --model "$model" --split tests/fixtures/gripper/test-unseen --out "$out/frame"
 (cd model/train && $py -m dfgap.onnx_export --model "$model" --out "$out/onnx" \
    --graph seg_backbone_opencv --graph pose_vit > "$out/export.log" 2>&1) || { cat "$out/export.log"; exit 1; }
 "$bench" --model "$model" --frame "$out/frame" --onnx "$out/onnx" --iterations 1 --warmup 0 \

@@ -1,14 +1,14 @@
 """docs/results.md from a model file, in one command:
 
-    /usr/bin/python3 -m dfgap.report --model model/dfgap-edge.dfgap [--data data/gapart-synth]
+    /usr/bin/python3 -m dfgap.report --model model/dfgap-edge.dfgap [--data data/gapart-synth-gripper]
         [--work runs/report] [--out docs/results.md] [--threads 2] [--views N]
 
 It runs the float pipeline (dfgap.predict) on val, test-seen and test-unseen; scores the two test
 splits with dfgap-eval (the paper's Tables 1 and 2); fits the uncertainty calibration on val and
 applies it to the test splits (dfgap.calibration, reliability plots); adds the ablation tables
 made by dfgap.ablate when they exist; and compares the result with the issue's targets. The data
-must be the benchmark the model was trained for: `dfgap-synth generate --out data/gapart-synth`
-makes it bit for bit (docs/dataset.md). --views N scores N evenly spaced views of each split
+must be the benchmark the model was trained for: `dfgap-synth generate --camera gripper --out
+data/gapart-synth-gripper` makes the product model's bit for bit (docs/dataset.md). --views N scores N evenly spaced views of each split
 instead of all of them (dfgap.subset), for a machine that cannot give prediction its hour.
 """
 
@@ -93,7 +93,7 @@ def target_rows(result: Dict) -> List[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="dfgap.report", description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", required=True)
-    ap.add_argument("--data", default=os.path.join(REPO, "data", "gapart-synth"))
+    ap.add_argument("--data", default=os.path.join(REPO, "data", "gapart-synth-gripper"))
     ap.add_argument("--work", default=os.path.join(REPO, "runs", "report"))
     ap.add_argument("--out", default=os.path.join(REPO, "docs", "results.md"))
     ap.add_argument("--ablations", default=os.path.join(REPO, "docs", "results", "ablations"),
@@ -146,8 +146,9 @@ def main(argv=None) -> int:
                 with open(p) as f:
                     ablation.append(f"### {title}\n\n{f.read().strip()}")
             else:
-                ablation.append(f"### {title}\n\nNot run yet: `/usr/bin/python3 -m dfgap.ablate --table {t}` "
-                                f"(from model/train).")
+                ablation.append(f"### {title}\n\nNot run at this model's schedule: `/usr/bin/python3 -m dfgap.ablate "
+                                f"--table {t}` (from model/train). The earlier edge model's table (600 iterations, "
+                                f"benchmark v1): docs/results/ablations-edge-v1/table{t}.md.")
 
         it = meta.get("iteration", {})
         cmds = meta.get("command", {})
@@ -158,11 +159,13 @@ def main(argv=None) -> int:
             f"segmentation at {cfg['seg']['image_size']} px after {it.get('seg', '?')} iterations, pose crops of "
             f"{cfg['pose']['crop_size']} px after {it.get('pose', '?')} iterations.",
             "",
-            "Made by (from model/train, on the benchmark `build/dataset/synth/dfgap-synth generate --out "
-            "data/gapart-synth`):",
+            f"Made by (from model/train, on the benchmark in `{rel(args.data)}`; "
+            "`build/dataset/synth/dfgap-synth generate --camera gripper --out data/gapart-synth-gripper` makes "
+            "the product's):",
             "",
             "```sh",
-            f"/usr/bin/python3 -m dfgap.report --model {os.path.relpath(args.model, TRAIN_DIR)}"
+            f"/usr/bin/python3 -m dfgap.report --model {os.path.relpath(args.model, TRAIN_DIR)} "
+            f"--data {os.path.relpath(args.data, TRAIN_DIR)}"
             + ("" if args.views is None else f" --views {args.views}"),
             "```",
             "",

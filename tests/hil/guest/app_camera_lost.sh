@@ -15,7 +15,9 @@ set -eu
 . /hil/tests/lib/gpio_sim.sh
 . /hil/tests/lib/modbus.sh
 . /hil/tests/lib/edge_run.sh
-WATCHDOG_S=10
+# the shipped unit's WatchdogSec: one int8 frame under emulation takes about 11 s, and the
+# watchdog guards the frame loop, so a shorter one would restart the service in the frame
+WATCHDOG_S=30
 edge_board
 edge_config "latch_results = false"
 edge_start_watched $WATCHDOG_S
