@@ -305,6 +305,9 @@ class Collected:
     err_t_m: List[float] = field(default_factory=list)
     sig_rot_deg: List[float] = field(default_factory=list)
     sig_t_m: List[float] = field(default_factory=list)
+    z_pred_m: List[float] = field(default_factory=list)  # the part centre's depth, predicted
+    z_gt_m: List[float] = field(default_factory=list)  # and true
+    lateral_m: List[float] = field(default_factory=list)  # the translation error with the true depth
     tp_without_pose: int = 0
 
 
@@ -386,6 +389,12 @@ def collect(split_dirs: Sequence[str], predictions: str) -> Collected:
             out.cls.append(q.cls)
             out.err_rot_deg.append(rotation_error_deg(q.R, gp.pose_camera.R, q.cls))
             out.err_t_m.append(float(np.linalg.norm(q.t - gp.pose_camera.t)))
+            z_gt = float(gp.pose_camera.t[2])
+            out.z_pred_m.append(float(q.t[2]))
+            out.z_gt_m.append(z_gt)
+            # the predicted centre moved along its ray to the true depth: what is left is not scale
+            scaled = q.t * (z_gt / float(q.t[2])) if q.t[2] > 0 else q.t
+            out.lateral_m.append(float(np.linalg.norm(scaled - gp.pose_camera.t)))
             out.sig_rot_deg.append(float(q.uncertainty["rotation_deg"]))
             out.sig_t_m.append(float(q.uncertainty["translation_m"]))
     return out
