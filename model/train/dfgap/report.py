@@ -147,7 +147,7 @@ def main(argv=None) -> int:
                     ablation.append(f"### {title}\n\n{f.read().strip()}")
             else:
                 ablation.append(f"### {title}\n\nNot run at this model's schedule: `/usr/bin/python3 -m dfgap.ablate "
-                                f"--table {t}` (from model/train). The earlier edge model's table (600 iterations, "
+                                f"--table {t}` (from model/train). The earlier edge model's table (short runs on "
                                 f"benchmark v1): docs/results/ablations-edge-v1/table{t}.md.")
 
         it = meta.get("iteration", {})
