@@ -60,12 +60,13 @@ run_config() {
   local label=$1 model=$2 n=$3 rounds=$4 warm=$5 dir=$out/$1
   local per=$(( (n + rounds - 1) / rounds ))
   mkdir -p "$dir"
-  # Made again when the model or the script that makes them changed.
+  # Made again when the model or the reference code that exports them changed; a failed export
+  # leaves no manifest, so the next run tries again.
   if [ ! -f "$dir/onnx/manifest.json" ] || [ "$model" -nt "$dir/onnx/manifest.json" ] ||
-     [ model/train/dfgap/onnx_export.py -nt "$dir/onnx/manifest.json" ]; then
+     [ -n "$(find model/train/dfgap -name '*.py' -newer "$dir/onnx/manifest.json")" ]; then
     echo "run.sh: $label: exporting the ONNX graphs (minutes)" >&2
     (cd model/train && $py -m dfgap.onnx_export --model "$model" --out "$dir/onnx" >"$dir/export.log" 2>&1) ||
-      { cat "$dir/export.log" >&2; exit 1; }
+      { rm -f "$dir/onnx/manifest.json"; cat "$dir/export.log" >&2; exit 1; }
   fi
   if [ ! -f "$dir/frame/frame.json" ] || [ "$model" -nt "$dir/frame/frame.json" ] ||
      [ model/bench/torch_peer.py -nt "$dir/frame/frame.json" ]; then

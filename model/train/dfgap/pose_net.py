@@ -170,7 +170,9 @@ class PoseNet(nn.Module):
             logit = self.side_head(feat).squeeze(-1)
             if classes is None:
                 raise ValueError("pose.side_classes needs the part classes")
-            turn = (logit > 0) & torch.isin(classes, torch.tensor(self.side_classes, device=classes.device))
+            # a comparison against each side class, not torch.isin: ONNX has no isin (the bench's pose_full)
+            sided = (classes[:, None] == torch.tensor(self.side_classes, device=classes.device)[None, :]).any(-1)
+            turn = (logit > 0) & sided
             sign = torch.where(turn, -1.0, 1.0).to(R_raw.dtype)
             R = torch.cat([R_raw[..., :2] * sign[:, None, None], R_raw[..., 2:]], dim=-1)  # R Rz(pi) where turned
             side = {"side_logit": logit}

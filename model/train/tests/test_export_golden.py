@@ -110,6 +110,22 @@ def test_onnx_export_and_opencv(nets, tmp_path):
     assert not graphs["pose_full"]["opencv"]["accepted"]
 
 
+# The product's pose stage turns a side class's frame by its side head: that export (pose_full, the
+# bench's ONNX Runtime peer) must hold no operator ONNX lacks (torch.isin had none).
+def test_onnx_export_of_a_pose_stage_with_side_classes(nets, tmp_path):
+    onnx = pytest.importorskip("onnx")
+    cfg, seg, _ = nets
+    cfg = {**cfg, "pose": config.preset("gripper")["pose"]}
+    assert cfg["pose"]["side_classes"]
+    torch.manual_seed(1)
+    pose = PoseNet(cfg["pose"]).eval()
+    out = str(tmp_path / "onnx")
+    manifest = onnx_export.export_all(cfg, seg, pose, out, graphs=["pose_full"], log=lambda m: None)
+    g = {g["graph"]: g for g in manifest["graphs"]}["pose_full"]
+    assert g["exported"], g.get("reason")
+    onnx.checker.check_model(onnx.load(os.path.join(out, g["file"])))
+
+
 def _golden(model, out):
     return golden.main(["--model", model, "--split", SPLIT, "--views", "2", "--out", out, "--parts", "2",
                         "--other-parts", "1"])
