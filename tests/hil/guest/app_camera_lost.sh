@@ -15,9 +15,10 @@ set -eu
 . /hil/tests/lib/gpio_sim.sh
 . /hil/tests/lib/modbus.sh
 . /hil/tests/lib/edge_run.sh
-# the shipped unit's WatchdogSec: one int8 frame under emulation takes about 11 s, and the
-# watchdog guards the frame loop, so a shorter one would restart the service in the frame
-WATCHDOG_S=30
+# One int8 frame under emulation takes 11 s on a quiet host and 22 s on a loaded one, and the
+# watchdog guards the frame loop: a watchdog shorter than a frame restarts the service inside it
+# (10 s did). On a board a frame takes a fraction of a second against the unit's WatchdogSec=30.
+WATCHDOG_S=60
 edge_board
 edge_config "latch_results = false"
 edge_start_watched $WATCHDOG_S
