@@ -1,6 +1,7 @@
 #include "model/engine/detect/paste_mask.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -60,17 +61,24 @@ bool paste_mask(const float* mask, int m, const Box& box, int height, int width,
                                                      static_cast<size_t>(c - 1)];
   };
   uint8_t any = 0;
-  for (int64_t y = y0; y < y1; ++y) {
-    const Axis ay = linear_axis(static_cast<int>(y - by0), padded, h);
-    uint8_t* row = out + static_cast<size_t>(y) * static_cast<size_t>(width);
-    for (int64_t x = x0; x < x1; ++x) {
-      const Axis ax = linear_axis(static_cast<int>(x - bx0), padded, w);
-      // upsample's Interpolate: the row taps blended along x, then the two rows along y
-      const float top = at(ay.i0, ax.i0) * ax.w0 + at(ay.i0, ax.i1) * ax.w1;
-      const float bottom = at(ay.i1, ax.i0) * ax.w0 + at(ay.i1, ax.i1) * ax.w1;
-      const float v = top * ay.w0 + bottom * ay.w1;
-      row[x] = v > threshold ? kMaskInside : uint8_t{0};
-      any |= row[x];
+  // the columns in tiles whose x taps are worked out once, not again on every row
+  constexpr int64_t kTile = 256;
+  std::array<Axis, kTile> ax;
+  for (int64_t xt = x0; xt < x1; xt += kTile) {
+    const int64_t xe = std::min(xt + kTile, x1);
+    for (int64_t x = xt; x < xe; ++x) ax[static_cast<size_t>(x - xt)] = linear_axis(static_cast<int>(x - bx0), padded, w);
+    for (int64_t y = y0; y < y1; ++y) {
+      const Axis ay = linear_axis(static_cast<int>(y - by0), padded, h);
+      uint8_t* row = out + static_cast<size_t>(y) * static_cast<size_t>(width);
+      for (int64_t x = xt; x < xe; ++x) {
+        const Axis& a = ax[static_cast<size_t>(x - xt)];
+        // upsample's Interpolate: the row taps blended along x, then the two rows along y
+        const float top = at(ay.i0, a.i0) * a.w0 + at(ay.i0, a.i1) * a.w1;
+        const float bottom = at(ay.i1, a.i0) * a.w0 + at(ay.i1, a.i1) * a.w1;
+        const float v = top * ay.w0 + bottom * ay.w1;
+        row[x] = v > threshold ? kMaskInside : uint8_t{0};
+        any |= row[x];
+      }
     }
   }
   return any != 0;

@@ -55,6 +55,36 @@ TEST(DetectPasteMask, FullMaskFillsItsBox) {
   EXPECT_EQ(out[10 * 32 + 25], 0);
 }
 
+// A box wider than the column tiles (256): a mask rising along x crosses the threshold once on
+// every row, at the same column, and one rising along y gives rows that are all in or all out.
+TEST(DetectPasteMask, WideBoxesAcrossColumnTiles) {
+  const int m = 28, h = 50, w = 700;
+  std::vector<float> along_x(m * m), along_y(m * m);
+  for (int r = 0; r < m; ++r)
+    for (int c = 0; c < m; ++c) {
+      along_x[static_cast<size_t>(r * m + c)] = static_cast<float>(c) / (m - 1);
+      along_y[static_cast<size_t>(r * m + c)] = static_cast<float>(r) / (m - 1);
+    }
+  std::vector<uint8_t> out(static_cast<size_t>(h * w));
+  const Box box{20, 5, 660, 45};
+  ASSERT_TRUE(paste_mask(along_x.data(), m, box, h, w, 0.5f, out.data()));
+  int first_edge = -1;
+  for (int y = 10; y < 40; ++y) {
+    int edges = 0, edge = -1;
+    for (int x = 1; x < w; ++x)
+      if (out[static_cast<size_t>(y * w + x)] == kMaskInside && out[static_cast<size_t>(y * w + x - 1)] == 0) ++edges, edge = x;
+    EXPECT_EQ(edges, 1) << "row " << y;
+    if (first_edge < 0) first_edge = edge;
+    EXPECT_EQ(edge, first_edge) << "row " << y;
+  }
+  EXPECT_NEAR(first_edge, 340, 12);  // the box's middle
+  ASSERT_TRUE(paste_mask(along_y.data(), m, box, h, w, 0.5f, out.data()));
+  for (int y = 0; y < h; ++y) {
+    const uint8_t v = out[static_cast<size_t>(y * w + 60)];
+    for (int x = 60; x < 620; ++x) ASSERT_EQ(out[static_cast<size_t>(y * w + x)], v) << "row " << y << " column " << x;
+  }
+}
+
 TEST(DetectPasteMask, BoxToView) {
   const Box b = box_to_view(Box{10, 20, 30, 40}, 256, 480, 640);
   EXPECT_FLOAT_EQ(b.x1, 25.0f);
