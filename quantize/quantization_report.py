@@ -31,7 +31,7 @@ def num(v, digits=2):
 def accuracy(lines, f, q, every):
     lines += ["## Accuracy: float and int8 on the same views", "",
               "`dfgap-edge replay` of each model on "
-              + ("every view" if every == 1 else f"every {every}th view") + " of the gripper benchmark's test splits, "
+              + ("every view" if every == 1 else f"one view in {every}") + " of the gripper benchmark's test splits, "
               "scored by the evaluator (`dfgap-eval`, docs/evaluation.md), with the application's settings (score "
               "threshold 0.05, at most 16 parts a frame). AP in %, rotation error in degrees, translation error in cm (true positives at IoU 0.50); "
               "delta = int8 - float. The issue's target: int8 within 1.0 AP50 and 0.5 degree of float.", "",

@@ -1,7 +1,6 @@
 #include "model/engine/graph/part_masks.h"
 
 #include <algorithm>
-#include <cstring>
 
 #include "model/engine/detect/paste_mask.h"
 #include "model/engine/graph/live_rows.h"

@@ -7,7 +7,7 @@ Rotation: the median, the share within 10 deg, and the share beyond 150 deg (a f
 about an axis, which an averaging loss cannot fix). Translation: the 3D error's median, the
 ratio of predicted to true depth (median and the 10-90 % range: the absolute scale), and the
 error left when the predicted centre is moved along its ray to the true depth (what a metric
-scale from the cell, docs/application.md, cannot remove).
+depth scale could not remove).
 """
 
 import argparse
@@ -16,25 +16,23 @@ from typing import Dict, List
 
 import numpy as np
 
-from .calibration import InputError, collect, dd
-
-CLASS_NAMES = dd.CLASS_NAMES
+from .calibration import Collected, InputError, collect, dd
 
 
-def breakdown(cls: List[int], rot_deg: List[float], err_t_m: List[float], z_pred: List[float],
-              z_gt: List[float], lateral_m: List[float]) -> List[Dict[str, float]]:
+def breakdown(col: Collected) -> List[Dict[str, float]]:
     """One row per class that has matched parts, then "all"."""
-    cls_a = np.asarray(cls, int)
+    cls_a = np.asarray(col.cls, int)
     cols = {k: np.asarray(v, float) for k, v in
-            (("rot", rot_deg), ("t", err_t_m), ("zp", z_pred), ("zg", z_gt), ("lat", lateral_m))}
+            (("rot", col.err_rot_deg), ("t", col.err_t_m), ("zp", col.z_pred_m), ("zg", col.z_gt_m),
+             ("lat", col.lateral_m))}
     rows = []
-    for c in list(range(len(CLASS_NAMES))) + [-1]:
+    for c in list(range(len(dd.CLASS_NAMES))) + [-1]:
         sel = np.ones(len(cls_a), bool) if c < 0 else cls_a == c
         n = int(sel.sum())
         if n == 0:
             continue
         rot, ratio = cols["rot"][sel], cols["zp"][sel] / cols["zg"][sel]
-        rows.append({"class": "all" if c < 0 else CLASS_NAMES[c], "parts": n,
+        rows.append({"class": "all" if c < 0 else dd.CLASS_NAMES[c], "parts": n,
                      "rot_median": float(np.median(rot)), "rot_within_10": float(np.mean(rot <= 10.0) * 100),
                      "rot_beyond_150": float(np.mean(rot > 150.0) * 100),
                      "t_median_cm": float(np.median(cols["t"][sel]) * 100),
@@ -69,7 +67,7 @@ def main(argv=None) -> int:
     if not col.cls:
         print("dfgap.error_breakdown: no matched part with a pose", file=sys.stderr)
         return 2
-    print(markdown(breakdown(col.cls, col.err_rot_deg, col.err_t_m, col.z_pred_m, col.z_gt_m, col.lateral_m)))
+    print(markdown(breakdown(col)))
     return 0
 
 

@@ -8,8 +8,9 @@ splits with dfgap-eval (the paper's Tables 1 and 2); fits the uncertainty calibr
 applies it to the test splits (dfgap.calibration, reliability plots); adds the ablation tables
 made by dfgap.ablate when they exist; and compares the result with the issue's targets. The data
 must be the benchmark the model was trained for: `dfgap-synth generate --camera gripper --out
-data/gapart-synth-gripper` makes the product model's bit for bit (docs/dataset.md). --views N scores N evenly spaced views of each split
-instead of all of them (dfgap.subset), for a machine that cannot give prediction its hour.
+data/gapart-synth-gripper` makes the product model's bit for bit (docs/dataset.md). --views N
+scores N evenly spaced views of each split instead of all of them (dfgap.subset), for a machine
+that cannot give prediction its hour.
 """
 
 import argparse

@@ -4,14 +4,16 @@ whose predictions are exact but for a depth scale (all of the translation error 
 import numpy as np
 
 from dfgap import error_breakdown as eb
+from dfgap.calibration import Collected
 from dfgap_dataset import evaluation as ev
 
 from test_calibration import H, W, stripe, write_split
 
 
 def test_shares_and_ratios_per_class():
-    rows = eb.breakdown(cls=[0, 0, 0, 3], rot_deg=[5.0, 170.0, 20.0, 8.0], err_t_m=[0.1, 0.2, 0.3, 0.05],
-                        z_pred=[2.0, 1.0, 1.5, 0.9], z_gt=[1.0, 1.0, 1.0, 1.0], lateral_m=[0.0, 0.01, 0.02, 0.03])
+    rows = eb.breakdown(Collected(cls=[0, 0, 0, 3], err_rot_deg=[5.0, 170.0, 20.0, 8.0],
+                                  err_t_m=[0.1, 0.2, 0.3, 0.05], z_pred_m=[2.0, 1.0, 1.5, 0.9],
+                                  z_gt_m=[1.0, 1.0, 1.0, 1.0], lateral_m=[0.0, 0.01, 0.02, 0.03]))
     by = {r["class"]: r for r in rows}
     assert set(by) == {"line_fixed_handle", "hinge_door", "all"}
     h = by["line_fixed_handle"]
